@@ -1,0 +1,489 @@
+"""The compiled step loop: both arms, the object, the contacts, the controller, RK4.
+
+This is the only hot code in the package. Everything is scalar arithmetic on
+preallocated arrays so numba compiles it to tight machine code; with
+``NUMBA_DISABLE_JIT=1`` the same functions run as plain Python for debugging.
+
+State vector x, shape (18,)::
+
+    x[0:3]   q of arm 1 [rad]        x[3:6]   q of arm 2 [rad]
+    x[6:9]   qd of arm 1 [rad/s]     x[9:12]  qd of arm 2 [rad/s]
+    x[12:15] object position [m]     x[15:18] object velocity [m/s]
+
+Contacts (MODEL §3): penetration ``d1 = (p_e1 - f1).x``, ``d2 = (f2 - p_e2).x`` with the
+faces ``f1,2 = p_o -/+ (L/2) x``. Normal force ``max(0, k_e d + c_e dd)`` while d > 0;
+tangential spring and damper (k_t, c_t) between end-effector and face in y, z while
+d > 0. ``F_i`` is the force arm i applies to the object; the arm feels ``-J^T F_i``.
+
+Kernel parameter vectors (packed by :mod:`dualarm.simulate`):
+
+- ``P``, ``Ph``: plant and controller arm parameters (see :func:`dualarm.model.arm.arm_params`).
+- ``W``: ``[bx1, bx2, L, k_e, c_e, k_t, c_t, B1, B2, B3]``: base x positions [m],
+  object length [m], contact gains, plant joint friction [N m s/rad].
+- ``K``: controller, see the ``K_*`` indices below.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _mass, _solve_m, _trig
+
+# W indices
+W_BX1, W_BX2, W_LEN, W_KE, W_CE, W_KT, W_CT, W_B1, W_B2, W_B3 = range(10)
+N_W = 10
+
+# Controller vector K indices
+K_KIND = 0  # 0 = SMC, 1 = PD
+K_SWITCH = 1  # 0 = sign, 1 = sat, 2 = tanh
+K_LAM = 2  # 3 entries
+K_GAIN = 5  # 3 entries (SMC switching gain)
+K_EPS = 8
+K_FF = 9  # 0 = measured force, 1 = desired force, 2 = none
+K_KP = 10  # 3 entries
+K_KD = 13  # 3 entries
+N_K = 16
+
+# Sensor vector S indices
+S_VEL = 0  # 0 = ideal velocity, 1 = filtered difference
+S_ALPHA = 1  # low-pass coefficient per control period
+N_S = 2
+
+# Status codes returned by run()
+OK = 0
+LOST_CONTACT_1 = 1
+LOST_CONTACT_2 = 2
+NONFINITE = 3
+
+# Columns written by run(), one row per control step. The package-wide column scheme
+# (dualarm.simulate.COLUMNS) starts with these.
+KERNEL_COLUMNS = (
+    ["t"]
+    + [f"q{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"qd{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"q{i}{j}_meas" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"qd{i}{j}_meas" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"tau{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"s{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"ee{i}_{c}" for i in (1, 2) for c in "xyz"]
+    + [f"obj_{c}" for c in "xyz"]
+    + [f"obj_v{c}" for c in "xyz"]
+    + [f"f{i}_{c}" for i in (1, 2) for c in ("n", "ty", "tz")]
+    + ["delta1", "delta2", "mu1", "mu2", "obj_mass"]
+    + [f"fext_{c}" for c in "xyz"]
+)
+C_T = 0
+C_Q = 1
+C_QD = 7
+C_QM = 13
+C_QDM = 19
+C_TAU = 25
+C_S = 31
+C_EE = 37
+C_OBJ = 43
+C_OBJV = 46
+C_F = 49
+C_DELTA = 55
+C_MU = 57
+C_MASS = 59
+C_FEXT = 60
+N_COLS = 63
+assert len(KERNEL_COLUMNS) == N_COLS
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _contact(W, ex, ey, ez, evx, evy, evz, ox, oy, oz, ovx, ovy, ovz, side):
+    """Force (Fx, Fy, Fz) that an end-effector applies to the object, and d.
+
+    ``side`` is -1 for arm 1 (presses face 1 from -x) and +1 for arm 2.
+    Returns (Fx, Fy, Fz, delta, normal_force).
+    """
+    half = 0.5 * W[W_LEN]
+    if side < 0:
+        d = ex - (ox - half)
+        dd = evx - ovx
+    else:
+        d = (ox + half) - ex
+        dd = ovx - evx
+    if d <= 0.0:
+        return 0.0, 0.0, 0.0, d, 0.0
+    fn = W[W_KE] * d + W[W_CE] * dd
+    if fn < 0.0:
+        fn = 0.0
+    fy = W[W_KT] * (ey - oy) + W[W_CT] * (evy - ovy)
+    fz = W[W_KT] * (ez - oz) + W[W_CT] * (evz - ovz)
+    return -side * fn, fy, fz, d, fn
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def rhs(P, W, x, tau, m_obj, fext, dx):
+    """Time derivative of the state.
+
+    Parameters
+    ----------
+    P : ndarray, shape (8,)
+        Plant arm parameters.
+    W : ndarray, shape (10,)
+        Bases, object and contact parameters, plant friction.
+    x : ndarray, shape (18,)
+        State.
+    tau : ndarray, shape (6,)
+        Joint torques [N m] of arm 1 then arm 2 (held over the control period).
+    m_obj : float
+        Object mass [kg].
+    fext : ndarray, shape (3,)
+        External force on the object [N].
+    dx : ndarray, shape (18,)
+        Output: dx/dt.
+
+    Returns
+    -------
+    d1, d2 : float
+        Penetration of contacts 1 and 2 at x [m].
+    """
+    g = P[7]
+    ox = x[12]
+    oy = x[13]
+    oz = x[14]
+    ovx = x[15]
+    ovy = x[16]
+    ovz = x[17]
+    d1 = 0.0
+    d2 = 0.0
+    fox = fext[0]
+    foy = fext[1]
+    foz = fext[2] - m_obj * g
+    for arm in range(2):
+        i = 3 * arm
+        q1 = x[i]
+        q2 = x[i + 1]
+        q3 = x[i + 2]
+        w1 = x[6 + i]
+        w2 = x[7 + i]
+        w3 = x[8 + i]
+        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(q1, q2, q3)
+        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+        vx = j00 * w1 + j01 * w2 + j02 * w3
+        vy = j10 * w1 + j11 * w2 + j12 * w3
+        vz = j20 * w1 + j21 * w2 + j22 * w3
+        side = -1.0 if arm == 0 else 1.0
+        fx, fy, fz, d, fn = _contact(W, px + W[W_BX1 + arm], py, pz, vx, vy, vz, ox, oy, oz, ovx, ovy, ovz, side)
+        if arm == 0:
+            d1 = d
+        else:
+            d2 = d
+        fox += fx
+        foy += fy
+        foz += fz
+        m11, m22, m23, m33 = _mass(P, c2, c3, c23)
+        cv1, cv2, cv3 = _cmul(P, s2, c2, s3, s23, c23, w1, w2, w3, w1, w2, w3)
+        g1, g2, g3 = _grav(P, c2, c23)
+        # tau - C qd - G - B qd - J^T F
+        b1 = tau[i] - cv1 - g1 - W[W_B1] * w1 - (j00 * fx + j10 * fy + j20 * fz)
+        b2 = tau[i + 1] - cv2 - g2 - W[W_B2] * w2 - (j01 * fx + j11 * fy + j21 * fz)
+        b3 = tau[i + 2] - cv3 - g3 - W[W_B3] * w3 - (j02 * fx + j12 * fy + j22 * fz)
+        a1, a2, a3 = _solve_m(m11, m22, m23, m33, b1, b2, b3)
+        dx[i] = w1
+        dx[i + 1] = w2
+        dx[i + 2] = w3
+        dx[6 + i] = a1
+        dx[7 + i] = a2
+        dx[8 + i] = a3
+    dx[12] = ovx
+    dx[13] = ovy
+    dx[14] = ovz
+    dx[15] = fox / m_obj
+    dx[16] = foy / m_obj
+    dx[17] = foz / m_obj
+    return d1, d2
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def contacts(P, W, x, out):
+    """Contact forces and end-effector positions at state x.
+
+    ``out`` (shape (16,)) receives, for contact i = 0, 1 at ``5 i``: the force
+    (Fx, Fy, Fz) [N] that arm i applies to the object, the penetration d [m] and the
+    normal force Fn [N]; then both end-effector positions [m] in ``out[10:16]``.
+    """
+    for arm in range(2):
+        i = 3 * arm
+        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
+        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+        w1 = x[6 + i]
+        w2 = x[7 + i]
+        w3 = x[8 + i]
+        vx = j00 * w1 + j01 * w2 + j02 * w3
+        vy = j10 * w1 + j11 * w2 + j12 * w3
+        vz = j20 * w1 + j21 * w2 + j22 * w3
+        side = -1.0 if arm == 0 else 1.0
+        px += W[W_BX1 + arm]
+        fx, fy, fz, d, fn = _contact(W, px, py, pz, vx, vy, vz, x[12], x[13], x[14], x[15], x[16], x[17], side)
+        o = 5 * arm
+        out[o] = fx
+        out[o + 1] = fy
+        out[o + 2] = fz
+        out[o + 3] = d
+        out[o + 4] = fn
+        out[10 + i] = px
+        out[11 + i] = py
+        out[12 + i] = pz
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _phi(kind, s, eps):
+    if kind == 0:
+        if s > 0.0:
+            return 1.0
+        if s < 0.0:
+            return -1.0
+        return 0.0
+    if kind == 1:
+        v = s / eps
+        if v > 1.0:
+            return 1.0
+        if v < -1.0:
+            return -1.0
+        return v
+    return math.tanh(s / eps)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def control(Ph, K, qm, qdm, qr, qdr, qddr, fhat, tau, sv):
+    """Joint torques of both arms from measurements and the reference (MODEL §5).
+
+    Parameters
+    ----------
+    Ph : ndarray, shape (8,)
+        The controller's model of the arm.
+    K : ndarray, shape (16,)
+        Controller parameters.
+    qm, qdm : ndarray, shape (6,)
+        Measured joint angles [rad] and rates [rad/s].
+    qr, qdr, qddr : ndarray, shape (6,)
+        Reference angles, rates and accelerations.
+    fhat : ndarray, shape (6,)
+        Force feed-forward: force [N] that each arm should apply to the object.
+    tau : ndarray, shape (6,)
+        Output torques [N m].
+    sv : ndarray, shape (6,)
+        Output sliding variable s = lam e + de [rad/s] (also written for PD).
+    """
+    for arm in range(2):
+        i = 3 * arm
+        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(qm[i], qm[i + 1], qm[i + 2])
+        g1, g2, g3 = _grav(Ph, c2, c23)
+        e1 = qr[i] - qm[i]
+        e2 = qr[i + 1] - qm[i + 1]
+        e3 = qr[i + 2] - qm[i + 2]
+        de1 = qdr[i] - qdm[i]
+        de2 = qdr[i + 1] - qdm[i + 1]
+        de3 = qdr[i + 2] - qdm[i + 2]
+        l1 = K[K_LAM]
+        l2 = K[K_LAM + 1]
+        l3 = K[K_LAM + 2]
+        sv[i] = l1 * e1 + de1
+        sv[i + 1] = l2 * e2 + de2
+        sv[i + 2] = l3 * e3 + de3
+        if K[K_KIND] == 1.0:
+            tau[i] = K[K_KP] * e1 + K[K_KD] * de1 + g1
+            tau[i + 1] = K[K_KP + 1] * e2 + K[K_KD + 1] * de2 + g2
+            tau[i + 2] = K[K_KP + 2] * e3 + K[K_KD + 2] * de3 + g3
+            continue
+        vr1 = qdr[i] + l1 * e1
+        vr2 = qdr[i + 1] + l2 * e2
+        vr3 = qdr[i + 2] + l3 * e3
+        ar1 = qddr[i] + l1 * de1
+        ar2 = qddr[i + 1] + l2 * de2
+        ar3 = qddr[i + 2] + l3 * de3
+        m11, m22, m23, m33 = _mass(Ph, c2, c3, c23)
+        cv1, cv2, cv3 = _cmul(Ph, s2, c2, s3, s23, c23, qdm[i], qdm[i + 1], qdm[i + 2], vr1, vr2, vr3)
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(Ph, s1, c1, s2, c2, s23, c23)
+        fx = fhat[i]
+        fy = fhat[i + 1]
+        fz = fhat[i + 2]
+        kind = int(K[K_SWITCH])
+        eps = K[K_EPS]
+        tau[i] = m11 * ar1 + cv1 + g1 + (j00 * fx + j10 * fy + j20 * fz) + K[K_GAIN] * _phi(kind, sv[i], eps)
+        tau[i + 1] = (
+            m22 * ar2
+            + m23 * ar3
+            + cv2
+            + g2
+            + (j01 * fx + j11 * fy + j21 * fz)
+            + K[K_GAIN + 1] * _phi(kind, sv[i + 1], eps)
+        )
+        tau[i + 2] = (
+            m23 * ar2
+            + m33 * ar3
+            + cv3
+            + g3
+            + (j02 * fx + j12 * fy + j22 * fz)
+            + K[K_GAIN + 2] * _phi(kind, sv[i + 2], eps)
+        )
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def rk4_step(P, W, x, tau, m_obj, fext, h, k1, k2, k3, k4, xt):
+    """Advance x in place by one RK4 step of length h [s] with held torque.
+
+    Returns the penetrations (d1, d2) [m] at the step's starting state.
+    """
+    n = x.shape[0]
+    d1, d2 = rhs(P, W, x, tau, m_obj, fext, k1)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k1[j]
+    rhs(P, W, xt, tau, m_obj, fext, k2)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k2[j]
+    rhs(P, W, xt, tau, m_obj, fext, k3)
+    for j in range(n):
+        xt[j] = x[j] + h * k3[j]
+    rhs(P, W, xt, tau, m_obj, fext, k4)
+    for j in range(n):
+        x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return d1, d2
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj, fext, dt, nsub, out):
+    """Simulate control steps k0 .. k1-1; write one row per step into ``out``.
+
+    The run can be split into chunks (for live streaming): ``x`` and ``filt`` carry
+    the state from one call to the next, so calling ``run`` on [0, a) then [a, n)
+    gives bit-identical rows to one call on [0, n).
+
+    Parameters
+    ----------
+    P, Ph : ndarray, shape (8,)
+        Plant and controller arm parameters.
+    W : ndarray, shape (10,)
+        Bases, object, contacts, plant friction.
+    K : ndarray, shape (16,)
+        Controller parameters.
+    S : ndarray, shape (2,)
+        Sensor parameters.
+    x : ndarray, shape (18,)
+        State at step k0; advanced in place to step k1.
+    filt : ndarray, shape (12,)
+        Velocity-estimator state: estimated rates (6) then last measured angles (6);
+        updated in place. Zeros at k0 = 0.
+    k0, k1 : int
+        First step and one past the last step of this chunk.
+    qref, qdref, qddref : ndarray, shape (n, 6)
+        Reference joint angles [rad], rates, accelerations at the control instants.
+    fdes : ndarray, shape (n, 6)
+        Desired force of each arm on the object [N] (used with ``K_FF = 1``).
+    noise : ndarray, shape (n, 6)
+        Additive angle noise [rad] at each control instant.
+    m_obj : ndarray, shape (n,)
+        Object mass [kg] over each control period (payload step).
+    fext : ndarray, shape (n, 3)
+        External force on the object [N] over each control period.
+    dt : float
+        Control period [s].
+    nsub : int
+        RK4 substeps per control period.
+    out : ndarray, shape (n, 63)
+        Output rows, columns as :data:`KERNEL_COLUMNS`.
+
+    Returns
+    -------
+    status : int
+        OK, LOST_CONTACT_1, LOST_CONTACT_2 or NONFINITE.
+    rows : int
+        Rows written so far in total (k1 unless the run failed).
+    t_fail : float
+        Time [s] of the failure (the RK4 substep where it was detected), or -1.
+    """
+    n = qref.shape[0]
+    k1s = np.empty(18)
+    k2s = np.empty(18)
+    k3s = np.empty(18)
+    k4s = np.empty(18)
+    xt = np.empty(18)
+    tau = np.zeros(6)
+    sv = np.zeros(6)
+    qm = np.empty(6)
+    fhat = np.zeros(6)
+    cs = np.empty(16)
+    fe = np.empty(3)
+    h = dt / nsub
+    ideal = S[S_VEL] == 0.0
+    alpha = S[S_ALPHA]
+    ff = int(K[K_FF])
+    for k in range(k0, k1):
+        t = k * dt
+        contacts(P, W, x, cs)
+        if k > 0:
+            # state at the end of the previous period: check the grasp and finiteness
+            for j in range(18):
+                if not math.isfinite(x[j]):
+                    return NONFINITE, k, t
+            if cs[3] <= 0.0:
+                return LOST_CONTACT_1, k, t
+            if cs[8] <= 0.0:
+                return LOST_CONTACT_2, k, t
+        # measurement
+        for j in range(6):
+            qm[j] = x[j] + noise[k, j]
+        if ideal:
+            for j in range(6):
+                filt[j] = x[6 + j]
+        elif k > 0:
+            for j in range(6):
+                raw = (qm[j] - filt[6 + j]) / dt
+                filt[j] += alpha * (raw - filt[j])
+        for j in range(6):
+            filt[6 + j] = qm[j]
+        if ff == 0:
+            fhat[0] = cs[0]
+            fhat[1] = cs[1]
+            fhat[2] = cs[2]
+            fhat[3] = cs[5]
+            fhat[4] = cs[6]
+            fhat[5] = cs[7]
+        elif ff == 1:
+            for j in range(6):
+                fhat[j] = fdes[k, j]
+        control(Ph, K, qm, filt[:6], qref[k], qdref[k], qddref[k], fhat, tau, sv)
+        # record
+        row = out[k]
+        row[C_T] = t
+        for j in range(6):
+            row[C_Q + j] = x[j]
+            row[C_QD + j] = x[6 + j]
+            row[C_QM + j] = qm[j]
+            row[C_QDM + j] = filt[j]
+            row[C_TAU + j] = tau[j]
+            row[C_S + j] = sv[j]
+            row[C_EE + j] = cs[10 + j]
+        for j in range(3):
+            row[C_OBJ + j] = x[12 + j]
+            row[C_OBJV + j] = x[15 + j]
+            row[C_FEXT + j] = fext[k, j]
+        for arm in range(2):
+            fn = cs[5 * arm + 4]
+            row[C_F + 3 * arm] = fn
+            row[C_F + 3 * arm + 1] = cs[5 * arm + 1]
+            row[C_F + 3 * arm + 2] = cs[5 * arm + 2]
+            row[C_DELTA + arm] = cs[5 * arm + 3]
+            ft = math.sqrt(cs[5 * arm + 1] ** 2 + cs[5 * arm + 2] ** 2)
+            row[C_MU + arm] = ft / fn if fn > 0.0 else (math.inf if ft > 0.0 else 0.0)
+        row[C_MASS] = m_obj[k]
+        if k == n - 1:
+            break
+        # integrate the control period with the torque held
+        for j in range(3):
+            fe[j] = fext[k, j]
+        for sub in range(nsub):
+            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, k1s, k2s, k3s, k4s, xt)
+            if sub > 0 and (d1 <= 0.0 or d2 <= 0.0):
+                # the grasp was lost at the start of this substep
+                return (LOST_CONTACT_1 if d1 <= 0.0 else LOST_CONTACT_2), k + 1, t + sub * h
+    return OK, min(k1, n), -1.0

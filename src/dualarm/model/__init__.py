@@ -1,0 +1,1 @@
+"""The physical model: one arm (:mod:`dualarm.model.arm`)."""

@@ -1,0 +1,348 @@
+"""Config -> reference -> compiled kernel -> result. No Hydra here.
+
+:func:`simulate` is the one call a notebook needs::
+
+    from dualarm import Config, simulate
+    res = simulate(Config().replace(controller=dict(kind="pd", name="pd")))
+    df = res.to_pandas()
+
+Column scheme of the result (one row per control step, ``t`` in seconds):
+
+============================  ==========================================================
+``q{i}{j}``, ``qd{i}{j}``     true joint angle [rad] and rate [rad/s], arm i, joint j
+``q{i}{j}_ref``, ``qd{i}{j}_ref``, ``qdd{i}{j}_ref``  reference from the IK [rad, rad/s, rad/s^2]
+``q{i}{j}_meas``, ``qd{i}{j}_meas``  what the controller measured
+``e{i}{j}``                   true tracking error ``q_ref - q`` [rad]
+``tau{i}{j}``                 commanded torque [N m], held over the following period
+``s{i}{j}``                   sliding variable ``lam e + de`` on measurements [rad/s]
+``ee{i}_{x,y,z}``, ``ee{i}_{x,y,z}_ref``  end-effector position and command [m]
+``obj_{x,y,z}``, ``obj_{x,y,z}_ref``, ``obj_v{x,y,z}``  object position [m], velocity [m/s]
+``f{i}_n``, ``f{i}_ty``, ``f{i}_tz``  normal and tangential (y, z) force of contact i [N]
+``delta{i}``                  penetration of contact i [m]
+``mu{i}``                     required friction coefficient ``|F_t| / F_n`` [-]
+``obj_mass``                  object mass [kg]; ``fext_{x,y,z}`` external force [N]
+============================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from dualarm import kernel
+from dualarm.config import Config
+from dualarm.model import arm as armmod
+from dualarm.model.arm import KinematicsError
+from dualarm.paths import sample
+
+JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+REF_COLUMNS = (
+    [f"q{ij}_ref" for ij in JOINTS]
+    + [f"qd{ij}_ref" for ij in JOINTS]
+    + [f"qdd{ij}_ref" for ij in JOINTS]
+    + [f"ee{i}_{c}_ref" for i in (1, 2) for c in "xyz"]
+    + [f"obj_{c}_ref" for c in "xyz"]
+)
+ERROR_COLUMNS = [f"e{ij}" for ij in JOINTS]
+COLUMNS = list(kernel.KERNEL_COLUMNS) + REF_COLUMNS + ERROR_COLUMNS
+
+# Smallest |det J| / (l2 l3 (l2 + l3)) allowed along a reference: below this the
+# joint rates q_d = J^-1 p_d are dominated by the singularity. det J = -r l2 l3 sin q3,
+# so 0.02 means r sin q3 > 0.018 m for the default arm.
+SINGULARITY_TOL = 0.02
+
+
+class SimulationError(RuntimeError):
+    """The simulation could not be set up (a reference that cannot be followed)."""
+
+
+@dataclass
+class SimResult:
+    """The outcome of one run.
+
+    Attributes
+    ----------
+    config : Config
+        The configuration that was run.
+    data : numpy.ndarray
+        Shape (n_rows, len(columns)); one row per control step, up to a failure.
+    columns : list of str
+        Column names (see the module docstring).
+    status : {"ok", "failed"}
+    reason : str
+        Empty when ok; what ended the run otherwise.
+    fail_time : float or None
+        Time [s] of the failure (e.g. the drop time).
+    wall_time : float
+        Seconds spent in the compiled kernel.
+    metrics : dict
+        Metrics of MODEL §8 (see :func:`dualarm.metrics.compute`).
+    """
+
+    config: Config
+    data: np.ndarray
+    columns: list[str]
+    status: str
+    reason: str = ""
+    fail_time: float | None = None
+    wall_time: float = 0.0
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Time [s] of every row, shape (n_rows,)."""
+        return self.data[:, 0]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One signal by column name, shape (n_rows,)."""
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no signal {name!r}; see SimResult.columns") from None
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The time series as a DataFrame with the documented column names."""
+        return pd.DataFrame(self.data, columns=self.columns)
+
+
+def _reference(cfg: Config, t: np.ndarray) -> dict[str, np.ndarray]:
+    """Object path, end-effector commands and joint references at times t."""
+    arm = cfg.arm
+    g = cfg.sim.gravity
+    path = sample(cfg.path, t)
+    m_hat = cfg.payload.mass * cfg.uncertainty.payload_scale
+    delta_d = cfg.object.squeeze_force / cfg.object.k_e
+    reach = 0.5 * cfg.object.length - delta_d
+    sag = m_hat * g / (2.0 * cfg.object.k_t)  # static stretch of each tangential spring
+    bases = (np.array([-arm.base_separation / 2, 0.0, 0.0]), np.array([arm.base_separation / 2, 0.0, 0.0]))
+    out = {"obj": path.p}
+    q, qd, qdd, ee = [], [], [], []
+    for idx, (sign, base) in enumerate(zip((-1.0, 1.0), bases)):
+        pe = path.p + np.array([sign * reach, 0.0, sag])
+        rel = pe - base
+        try:
+            qi = armmod.ik(rel, arm)
+        except KinematicsError as exc:
+            bad = np.abs(
+                (np.hypot(np.hypot(rel[:, 0], rel[:, 1]), rel[:, 2] - arm.l1) ** 2 - arm.l2**2 - arm.l3**2)
+                / (2 * arm.l2 * arm.l3)
+            )
+            k = int(np.argmax(bad > 1.0))
+            raise KinematicsError(
+                f"arm {idx + 1}: target {np.round(pe[k], 4).tolist()} m at t = {t[k]:.3f} s is out of reach ({exc})"
+            ) from None
+        J = armmod.jacobian(qi, arm)
+        det = np.linalg.det(J)
+        scale = arm.l2 * arm.l3 * (arm.l2 + arm.l3)
+        near = np.abs(det) / scale < SINGULARITY_TOL
+        if np.any(near):
+            k = int(np.argmax(near))
+            raise KinematicsError(
+                f"arm {idx + 1}: target {np.round(pe[k], 4).tolist()} m at t = {t[k]:.3f} s is too close to a "
+                f"singularity (|det J| = {abs(det[k]):.2e} m^3, arm stretched, folded or over its yaw axis)"
+            )
+        qdi = np.linalg.solve(J, path.v[..., None])[..., 0]
+        jdq = armmod.jacobian_dot_qd(qi, qdi, arm)
+        qddi = np.linalg.solve(J, (path.a - jdq)[..., None])[..., 0]
+        q.append(qi)
+        qd.append(qdi)
+        qdd.append(qddi)
+        ee.append(pe)
+    out["q"] = np.hstack(q)
+    out["qd"] = np.hstack(qd)
+    out["qdd"] = np.hstack(qdd)
+    out["ee"] = np.hstack(ee)
+    # Desired force of each arm on the object: the squeeze plus half the inertial and
+    # gravity load of the (estimated) payload.
+    load = 0.5 * m_hat * (path.a + np.array([0.0, 0.0, g]))
+    f1 = load + np.array([cfg.object.squeeze_force, 0.0, 0.0])
+    f2 = load - np.array([cfg.object.squeeze_force, 0.0, 0.0])
+    out["fdes"] = np.hstack([f1, f2])
+    return out
+
+
+def _pack(cfg: Config) -> dict[str, np.ndarray]:
+    """Kernel parameter vectors from the config."""
+    arm, obj, unc = cfg.arm, cfg.object, cfg.uncertainty
+    g = cfg.sim.gravity
+    m_o = cfg.payload.mass
+    c_e = obj.zeta * np.sqrt(2.0 * obj.k_e * m_o)
+    c_t = obj.zeta * np.sqrt(2.0 * obj.k_t * m_o)
+    W = np.array(
+        [-arm.base_separation / 2, arm.base_separation / 2, obj.length, obj.k_e, c_e, obj.k_t, c_t, *unc.friction]
+    )
+    c = cfg.controller
+    K = np.zeros(kernel.N_K)
+    K[kernel.K_KIND] = {"smc": 0.0, "pd": 1.0}[c.kind]
+    K[kernel.K_SWITCH] = {"sign": 0.0, "sat": 1.0, "tanh": 2.0}[c.switching]
+    K[kernel.K_LAM : kernel.K_LAM + 3] = c.lam
+    K[kernel.K_GAIN : kernel.K_GAIN + 3] = c.k
+    K[kernel.K_EPS] = c.eps
+    K[kernel.K_FF] = {"measured": 0.0, "desired": 1.0, "none": 2.0}[c.force_feedforward]
+    K[kernel.K_KP : kernel.K_KP + 3] = c.kp
+    K[kernel.K_KD : kernel.K_KD + 3] = c.kd
+    n = cfg.noise
+    S = np.array(
+        [
+            0.0 if n.velocity == "ideal" else 1.0,
+            1.0 - np.exp(-2.0 * np.pi * n.cutoff_hz * cfg.sim.dt),
+        ]
+    )
+    return {
+        "P": armmod.arm_params(arm, g),
+        "Ph": armmod.arm_params(arm, g, unc.link_mass_scale),
+        "W": W,
+        "K": K,
+        "S": S,
+    }
+
+
+def _initial_state(cfg: Config, ref: dict[str, np.ndarray]) -> np.ndarray:
+    """Arms at the reference start (plus any offset), at rest; object in equilibrium."""
+    x0 = np.zeros(18)
+    offset = np.tile(np.asarray(cfg.sim.initial_offset), 2)
+    x0[0:6] = ref["q"][0] + offset
+    arm = cfg.arm
+    bx = arm.base_separation / 2
+    ee1 = armmod.fk(x0[0:3], arm) + np.array([-bx, 0.0, 0.0])
+    ee2 = armmod.fk(x0[3:6], arm) + np.array([bx, 0.0, 0.0])
+    sag = cfg.payload.mass * cfg.sim.gravity / (2.0 * cfg.object.k_t)
+    mid = 0.5 * (ee1 + ee2)
+    x0[12:15] = mid - np.array([0.0, 0.0, sag])
+    return x0
+
+
+def _disturbances(cfg: Config, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Object mass [kg] and external force [N] over each control period, shape (n,), (n, 3)."""
+    d = cfg.disturbance
+    dt = cfg.sim.dt
+    m = np.full(t.shape, cfg.payload.mass)
+    # Periods are identified by index so a step at 2.3 s starts at step 2300 exactly.
+    k = np.arange(t.shape[0])
+    if d.payload_step_weight > 0:
+        m[k >= round(d.payload_step_time / dt)] += d.payload_step_weight / cfg.sim.gravity
+    f = np.zeros((t.shape[0], 3))
+    if any(d.pulse_force):
+        on = (k >= round(d.pulse_start / dt)) & (k < round((d.pulse_start + d.pulse_duration) / dt))
+        f[on] = d.pulse_force
+    return m, f
+
+
+def _noise(cfg: Config, n: int, rng: np.random.Generator | None) -> np.ndarray:
+    """Angle noise [rad], shape (n, 6): the same sequence for every controller of a seed."""
+    if cfg.noise.sigma == 0.0:
+        return np.zeros((n, 6))
+    rng = rng if rng is not None else np.random.default_rng(cfg.sim.seed)
+    return rng.normal(0.0, cfg.noise.sigma, size=(n, 6))
+
+
+_REASONS = {
+    kernel.LOST_CONTACT_1: "object dropped: contact 1 lost (penetration <= 0)",
+    kernel.LOST_CONTACT_2: "object dropped: contact 2 lost (penetration <= 0)",
+    kernel.NONFINITE: "state became non-finite (the integration diverged)",
+}
+
+
+def _assemble(out: np.ndarray, ref: dict[str, np.ndarray], k0: int, k1: int) -> np.ndarray:
+    """Rows k0..k1-1 of the full column scheme (kernel output, references, errors)."""
+    sl = slice(k0, k1)
+    return np.hstack(
+        [
+            out[sl],
+            ref["q"][sl],
+            ref["qd"][sl],
+            ref["qdd"][sl],
+            ref["ee"][sl],
+            ref["obj"][sl],
+            ref["q"][sl] - out[sl, kernel.C_Q : kernel.C_Q + 6],
+        ]
+    )
+
+
+def simulate(
+    config: Config | None = None,
+    rng: np.random.Generator | None = None,
+    on_chunk: Callable[[np.ndarray], None] | None = None,
+    chunk_steps: int | None = None,
+) -> SimResult:
+    """Run one simulation.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The run; defaults to ``Config()`` (nominal circle, paper's SMC).
+    rng : numpy.random.Generator, optional
+        Noise generator; by default ``numpy.random.default_rng(config.sim.seed)``.
+    on_chunk : callable, optional
+        Called after every chunk with the new rows, shape (rows, len(COLUMNS)), in the
+        column order of :data:`COLUMNS` (live streaming to a viewer).
+    chunk_steps : int, optional
+        Control steps per chunk; the whole run in one chunk if omitted. Chunking does
+        not change the result.
+
+    Returns
+    -------
+    SimResult
+        Status ``"failed"`` with ``reason`` and ``fail_time`` if the object was dropped
+        or the state diverged; the rows up to that point are kept.
+
+    Raises
+    ------
+    KinematicsError
+        If the path leaves the workspace or passes near a singularity (before any
+        step is simulated).
+    """
+    from dualarm.metrics import compute
+
+    cfg = config if config is not None else Config()
+    n = int(round(cfg.sim.duration / cfg.sim.dt)) + 1
+    t = np.arange(n) * cfg.sim.dt
+    ref = _reference(cfg, t)
+    packed = _pack(cfg)
+    x0 = _initial_state(cfg, ref)
+    m_obj, fext = _disturbances(cfg, t)
+    noise = _noise(cfg, n, rng)
+    out = np.zeros((n, kernel.N_COLS))
+    x = x0.copy()
+    filt = np.zeros(12)
+    step = n if chunk_steps is None else max(1, int(chunk_steps))
+    status, rows, t_fail = kernel.OK, 0, -1.0
+    t0 = time.perf_counter()
+    for k0 in range(0, n, step):
+        k1 = min(n, k0 + step)
+        status, rows, t_fail = kernel.run(
+            packed["P"], packed["Ph"], packed["W"], packed["K"], packed["S"], x, filt, k0, k1,
+            ref["q"], ref["qd"], ref["qdd"], ref["fdes"], noise, m_obj, fext, cfg.sim.dt, cfg.sim.substeps, out,
+        )  # fmt: skip
+        if on_chunk is not None:
+            on_chunk(_assemble(out, ref, k0, int(rows)))
+        if status != kernel.OK:
+            break
+    wall = time.perf_counter() - t0
+    data = _assemble(out, ref, 0, int(rows))
+    res = SimResult(
+        config=cfg,
+        data=data,
+        columns=list(COLUMNS),
+        status="ok" if status == kernel.OK else "failed",
+        reason="" if status == kernel.OK else f"{_REASONS[int(status)]} at t = {t_fail:.4f} s",
+        fail_time=None if status == kernel.OK else float(t_fail),
+        wall_time=wall,
+    )
+    res.metrics = compute(res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time)
+    return res
+
+
+def replace_seed(cfg: Config, seed: int) -> Config:
+    """Copy of ``cfg`` with another seed."""
+    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, seed=seed))
