@@ -184,9 +184,11 @@ class ControllerConfig:
     so the boundary layer (``eps`` = 0.05 rad/s) does not chatter at 1 ms.
 
     PD (``kind: pd``): ``tau = kp e + kd de + G^`` (arm gravity only, no load model).
-    Gains give omega_n ~ 100 rad/s, zeta ~ 1 on each joint's nominal inertia
-    (M22 ~ 0.2, M33 ~ 0.045 kg m^2): softer gains (omega_n ~ 20) drop the object and
-    omega_n >= 200 is unstable at T_s = 1 ms (MODEL §10).
+    Gains give omega_n = 100 rad/s, zeta = 1 on each joint's nominal inertia
+    (M11 ~ M22 ~ 0.2, M33 ~ 0.045 kg m^2): ``kp = M w^2``, ``kd = 2 zeta M w``. On the
+    nominal circle omega_n = 50 sags 13-15 mm, and omega_n = 150 with zeta = 1
+    diverges at T_s = 1 ms (the sampled derivative term), so 100 keeps a margin
+    (MODEL §10 found the same ordering).
     """
 
     name: str = "smc"

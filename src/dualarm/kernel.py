@@ -57,6 +57,7 @@ OK = 0
 LOST_CONTACT_1 = 1
 LOST_CONTACT_2 = 2
 NONFINITE = 3
+CROSSED = 4  # d1 + d2 >= L: the end-effectors have passed through the object
 
 # Columns written by run(), one row per control step. The package-wide column scheme
 # (dualarm.simulate.COLUMNS) starts with these.
@@ -395,7 +396,7 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
     Returns
     -------
     status : int
-        OK, LOST_CONTACT_1, LOST_CONTACT_2 or NONFINITE.
+        OK, LOST_CONTACT_1, LOST_CONTACT_2, NONFINITE or CROSSED.
     rows : int
         Rows written so far in total (k1 unless the run failed).
     t_fail : float
@@ -429,6 +430,8 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
                 return LOST_CONTACT_1, k, t
             if cs[8] <= 0.0:
                 return LOST_CONTACT_2, k, t
+            if cs[3] + cs[8] >= W[W_LEN]:
+                return CROSSED, k, t
         # measurement
         for j in range(6):
             qm[j] = x[j] + noise[k, j]
@@ -483,7 +486,8 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
             fe[j] = fext[k, j]
         for sub in range(nsub):
             d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, k1s, k2s, k3s, k4s, xt)
-            if sub > 0 and (d1 <= 0.0 or d2 <= 0.0):
+            if sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
                 # the grasp was lost at the start of this substep
-                return (LOST_CONTACT_1 if d1 <= 0.0 else LOST_CONTACT_2), k + 1, t + sub * h
+                code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)
+                return code, k + 1, t + sub * h
     return OK, min(k1, n), -1.0

@@ -127,7 +127,7 @@ def _reference(cfg: Config, t: np.ndarray) -> dict[str, np.ndarray]:
     bases = (np.array([-arm.base_separation / 2, 0.0, 0.0]), np.array([arm.base_separation / 2, 0.0, 0.0]))
     out = {"obj": path.p}
     q, qd, qdd, ee = [], [], [], []
-    for idx, (sign, base) in enumerate(zip((-1.0, 1.0), bases)):
+    for idx, (sign, base) in enumerate(zip((-1.0, 1.0), bases, strict=True)):
         pe = path.p + np.array([sign * reach, 0.0, sag])
         rel = pe - base
         try:
@@ -250,6 +250,7 @@ _REASONS = {
     kernel.LOST_CONTACT_1: "object dropped: contact 1 lost (penetration <= 0)",
     kernel.LOST_CONTACT_2: "object dropped: contact 2 lost (penetration <= 0)",
     kernel.NONFINITE: "state became non-finite (the integration diverged)",
+    kernel.CROSSED: "object dropped: the end-effectors crossed inside the object (delta1 + delta2 >= L_o)",
 }
 
 

@@ -1,0 +1,45 @@
+"""The default time stepping is converged (MODEL §7).
+
+At a fixed control period T_s (it belongs to the controller), doubling the RK4
+substeps must change every joint's ISE by less than 1 %, or by less than
+1e-12 rad^2 s where the ISE itself is that small (the boundary-layer SMC tracks to
+~1e-6 rad, so its ISE is ~1e-12 and a relative change says nothing there).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from dualarm import Config, SimSettings, simulate
+from dualarm.metrics import JOINTS
+
+CONTROLLERS = {
+    "smc_sign": dict(kind="smc", switching="sign", name="smc"),
+    "smc_sat": dict(kind="smc", switching="sat", name="smc_sat"),
+    "pd": dict(kind="pd", name="pd"),
+}
+SCENARIOS = {
+    "circle": {},
+    "square": dict(path=dict(kind="square", name="square")),
+    "payload_step": dict(disturbance=dict(payload_step_weight=1.0)),
+}
+REL_TOL = 0.01  # [-] MODEL §7: < 1 % change
+ABS_TOL = 1e-12  # [rad^2 s] MODEL §7: or < 1e-12 where the ISE is that small
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
+def test_doubling_substeps_leaves_ise_unchanged(controller: str, scenario: str) -> None:
+    n_sub = SimSettings().substeps  # the shipped default, whatever it is
+    cfg = Config().replace(controller=CONTROLLERS[controller], **SCENARIOS[scenario])
+    assert cfg.sim.substeps == n_sub
+    coarse = simulate(cfg)
+    fine = simulate(cfg.replace(sim=dict(substeps=2 * n_sub)))
+    assert coarse.ok and fine.ok
+    bad = []
+    for ij in JOINTS:
+        a, b = coarse.metrics[f"ise{ij}"], fine.metrics[f"ise{ij}"]
+        change = abs(a - b)
+        if not (change < REL_TOL * abs(b) or change < ABS_TOL):
+            bad.append(f"ise{ij}: {a:.4e} -> {b:.4e} ({change / abs(b):.2%})")
+    assert not bad, f"{controller}/{scenario}, substeps {n_sub} -> {2 * n_sub}: " + "; ".join(bad)

@@ -1,0 +1,200 @@
+"""Analytic cases of :mod:`dualarm.metrics`.
+
+Every expected value here is worked out by hand from a synthetic signal whose
+integral, RMS, variation etc. are known in closed form; nothing is copied from a
+run of the code under test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dualarm import COLUMNS, Config
+from dualarm.metrics import JOINTS, compute, ise
+
+DT = 1e-3  # [s] sample spacing of the synthetic series (the default control period)
+
+
+def _frame(duration: float, **cols: np.ndarray | float) -> pd.DataFrame:
+    """A DataFrame with every documented column, zeros unless given.
+
+    The time grid is ``0, DT, ..., duration``. Every contact is given a positive
+    penetration and the squeeze force F_d = 5 N unless overridden, so that a
+    default frame is a quiet, held grasp.
+    """
+    n = int(round(duration / DT)) + 1
+    t = np.arange(n) * DT
+    data = {name: np.zeros(n) for name in COLUMNS}
+    data["t"] = t
+    data["f1_n"] = np.full(n, 5.0)
+    data["f2_n"] = np.full(n, 5.0)
+    data["delta1"] = np.full(n, 0.01)
+    data["delta2"] = np.full(n, 0.01)
+    data["obj_mass"] = np.ones(n)
+    for name, value in cols.items():
+        assert name in data, name
+        data[name] = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    return pd.DataFrame(data, columns=COLUMNS)
+
+
+# ---------------------------------------------------------------- ise() alone
+
+
+@pytest.mark.parametrize("T, n", [(1.0, 1001), (5.0, 5001), (3.0, 301)])
+def test_ise_of_exponential_decay(T: float, n: int) -> None:
+    """e(t) = exp(-t): int_0^T e^2 dt = (1 - exp(-2T)) / 2."""
+    t = np.linspace(0.0, T, n)
+    h = t[1] - t[0]
+    exact = (1.0 - math.exp(-2.0 * T)) / 2.0
+    got = ise(t, np.exp(-t))
+    # Trapezoid rule error bound: |E| <= T h^2 / 12 * max|f''| with f = exp(-2t),
+    # f'' = 4 exp(-2t) <= 4, so |E| <= T h^2 / 3.
+    bound = T * h**2 / 3.0
+    assert abs(got - exact) <= bound
+    # f is convex, so the trapezoid rule over-estimates: the error has a known sign.
+    assert got > exact
+
+
+def test_ise_of_constant_error_on_uneven_grid() -> None:
+    """e(t) = c: int e^2 dt = c^2 T, exact for the trapezoid rule on any grid."""
+    rng = np.random.default_rng(1)
+    t = np.sort(np.concatenate([[0.0, 2.0], rng.uniform(0.0, 2.0, 500)]))
+    c = 3e-3  # [rad]
+    # Exact up to round-off of a 500-term sum (relative 1e-13 is ~500 ulp).
+    assert ise(t, np.full_like(t, c)) == pytest.approx(c**2 * 2.0, rel=1e-13)
+    assert ise(t, np.full_like(t, -c)) == pytest.approx(c**2 * 2.0, rel=1e-13)
+
+
+def test_ise_degenerate_inputs() -> None:
+    assert ise(np.array([]), np.array([])) == 0.0
+    assert ise(np.array([0.3]), np.array([5.0])) == 0.0
+
+
+# ---------------------------------------------------------------- compute()
+
+
+def test_joint_error_metrics_of_known_signals() -> None:
+    """Constant, ramp and zero errors on a 4 s grid: ISE, IAE, ITAE, RMS, max in closed form."""
+    T = 4.0
+    t = np.arange(int(round(T / DT)) + 1) * DT
+    c = 0.01  # [rad] constant error on joint 11
+    a = 0.002  # [rad/s] ramp slope on joint 23, e = -a t
+    df = _frame(T, e11=c, e23=-a * t)
+    m = compute(df, Config())
+    # Constant error: the trapezoid rule is exact for constant and linear integrands,
+    # so these agree to round-off of a 4000-term sum (relative 1e-12).
+    assert m["ise11"] == pytest.approx(c**2 * T, rel=1e-12)
+    assert m["iae11"] == pytest.approx(c * T, rel=1e-12)
+    assert m["itae11"] == pytest.approx(c * T**2 / 2, rel=1e-12)
+    assert m["rms11"] == pytest.approx(c, rel=1e-12)
+    assert m["maxerr11"] == pytest.approx(c, rel=1e-12)
+    # Ramp: ISE = a^2 T^3 / 3. The integrand a^2 t^2 has the constant f'' = 2 a^2, so the
+    # trapezoid error is exactly T DT^2 / 12 * f'' = 2.7e-12 (the bound is attained).
+    # rel=1e-5 on that error: round-off of the 8.5e-5 sum (~1e-18) is 4e-7 of it.
+    assert m["ise23"] - a**2 * T**3 / 3 == pytest.approx(T * DT**2 / 12 * 2 * a**2, rel=1e-5)
+    assert m["iae23"] == pytest.approx(a * T**2 / 2, rel=1e-12)  # linear integrand: exact
+    # RMS of a ramp sampled at n = T/DT + 1 points: a DT sqrt(sum k^2 / n).
+    n = len(t)
+    assert m["rms23"] == pytest.approx(a * DT * math.sqrt((n - 1) * (2 * n - 1) / 6), rel=1e-12)
+    assert m["maxerr23"] == pytest.approx(a * T, rel=1e-12)
+    for ij in JOINTS:
+        if ij not in ("11", "23"):
+            assert m[f"ise{ij}"] == 0.0 and m[f"maxerr{ij}"] == 0.0
+    assert m["t_end"] == pytest.approx(T)
+
+
+def test_end_effector_and_object_errors_in_mm() -> None:
+    """A 3-4-5 offset of 5 mm on end-effector 1, 2 mm on the object, none on arm 2."""
+    df = _frame(1.0, ee1_x=0.003, ee1_y=0.004, ee1_z_ref=0.0, obj_z=0.302, obj_z_ref=0.3)
+    m = compute(df, Config())
+    # 1e-9 mm: round-off of subtracting 0.302 - 0.3 in metres (~1e-16 m) with margin.
+    assert m["ee1_rms_mm"] == pytest.approx(5.0, abs=1e-9)
+    assert m["ee1_max_mm"] == pytest.approx(5.0, abs=1e-9)
+    assert m["ee2_max_mm"] == 0.0
+    assert m["ee_max_mm"] == pytest.approx(5.0, abs=1e-9)
+    assert m["obj_rms_mm"] == pytest.approx(2.0, abs=1e-9)
+    assert m["obj_max_mm"] == pytest.approx(2.0, abs=1e-9)
+
+
+def test_chattering_and_effort() -> None:
+    """tau11 alternates +-1 N m every step, tau12 is a constant 3 N m."""
+    T = 2.0
+    n = int(round(T / DT)) + 1
+    alt = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    m = compute(_frame(T, tau11=alt, tau12=3.0), Config())
+    # Total variation: (n - 1) jumps of 2 N m, over T seconds; the constant adds none.
+    assert m["chattering"] == pytest.approx(2.0 * (n - 1) / T, rel=1e-12)
+    # Effort: int (tau11^2 + tau12^2) dt = (1 + 9) T; constant integrand, trapezoid exact.
+    assert m["effort"] == pytest.approx(10.0 * T, rel=1e-12)
+
+
+def test_squeeze_errors_and_after_window() -> None:
+    """f1 steps from 5 to 6 N at the disturbance time; f2 stays at 4.8 N.
+
+    Mean squeeze error: -0.1 N before, +0.4 N after. The ``_after`` metrics must use
+    only t >= disturbance.start_time (2.3 s for a payload step).
+    """
+    T = 4.0
+    cfg = Config().replace(disturbance=dict(payload_step_weight=1.0))
+    t_d = cfg.disturbance.start_time
+    assert t_d == pytest.approx(2.3)
+    t = np.arange(int(round(T / DT)) + 1) * DT
+    after = t >= t_d
+    f1 = np.where(after, 6.0, 5.0)
+    m = compute(_frame(T, f1_n=f1, f2_n=4.8), cfg)
+    frac = after.mean()  # share of samples in the window
+    # Plain means of two levels: exact up to round-off (relative 1e-12).
+    assert m["squeeze_rms_after_N"] == pytest.approx(0.4, rel=1e-12)
+    assert m["squeeze_max_after_N"] == pytest.approx(0.4, rel=1e-12)
+    assert m["squeeze_rms_N"] == pytest.approx(math.sqrt(frac * 0.4**2 + (1 - frac) * 0.1**2), rel=1e-12)
+    assert m["squeeze_max_N"] == pytest.approx(0.4, rel=1e-12)
+    assert m["f1_rms_after_N"] == pytest.approx(1.0, rel=1e-12)
+    assert m["f1_rms_N"] == pytest.approx(math.sqrt(frac), rel=1e-12)
+    assert m["f2_rms_N"] == pytest.approx(0.2, rel=1e-12)
+    assert m["f2_max_after_N"] == pytest.approx(0.2, rel=1e-12)
+    assert m["fn_min_N"] == pytest.approx(4.8)
+
+    # Without a disturbance there is no window: NaN, not a number that looks real.
+    m0 = compute(_frame(T, f1_n=f1, f2_n=4.8), Config())
+    assert math.isnan(m0["squeeze_rms_after_N"]) and math.isnan(m0["f1_max_after_N"])
+    assert m0["squeeze_rms_N"] == pytest.approx(m["squeeze_rms_N"], rel=1e-12)
+
+
+def test_after_window_starts_at_a_force_pulse() -> None:
+    """With a pulse at 1.0 s and a payload step at 2.3 s the window opens at the first one."""
+    cfg = Config().replace(disturbance=dict(payload_step_weight=1.0, pulse_force=(0.0, 0.0, 1.0), pulse_start=1.0))
+    T = 3.0
+    t = np.arange(int(round(T / DT)) + 1) * DT
+    f1 = np.where(t >= 1.0, 5.0, 9.0)  # a 4 N error only before the pulse
+    m = compute(_frame(T, f1_n=f1), cfg)
+    assert m["f1_max_N"] == pytest.approx(4.0)
+    assert m["f1_max_after_N"] == 0.0
+    assert m["squeeze_max_after_N"] == 0.0
+
+
+def test_grasp_metrics_dropouts_and_status() -> None:
+    """mu_req max, force dropouts (delta > 0 but F_n = 0) and the failed-run fields."""
+    T = 1.0
+    n = int(round(T / DT)) + 1
+    f2 = np.full(n, 5.0)
+    f2[[100, 200, 300]] = 0.0  # three dropouts: penetration stays at 0.01 m
+    mu1 = np.linspace(0.0, 1.3, n)
+    df = _frame(T, f2_n=f2, mu1=mu1, mu2=0.5)
+    ok = compute(df, Config())
+    assert ok["mu_req_max"] == pytest.approx(1.3)
+    assert ok["force_dropouts"] == 3
+    assert ok["fn_min_N"] == 0.0
+    assert ok["status"] == "ok" and ok["lost_contact"] is False and math.isnan(ok["fail_time"])
+
+    reason = "object dropped: contact 2 lost (penetration <= 0) at t = 0.9995 s"
+    bad = compute(df, Config(), status="failed", reason=reason, fail_time=0.9995)
+    assert bad["status"] == "failed"
+    assert bad["lost_contact"] is True
+    assert bad["reason"] == reason
+    assert bad["fail_time"] == pytest.approx(0.9995)
+    diverged = compute(df, Config(), status="failed", reason="state became non-finite", fail_time=0.5)
+    assert diverged["lost_contact"] is False  # a divergence is not a drop

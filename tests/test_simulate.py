@@ -1,0 +1,176 @@
+"""Simulation-level properties of :func:`dualarm.simulate`.
+
+Determinism, the shared noise sequence, chunking, the result object, the ideal
+sensor, and two physical relations checked on the time series: Newton's law for
+the object along x, and the friction coefficient the grasp needs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dualarm
+from dualarm import Config, simulate
+
+PD = dict(kind="pd", name="pd")
+SMC_SAT = dict(kind="smc", switching="sat", name="smc_sat")
+ENCODER = dict(sigma=1e-4, velocity="filtered_difference")  # MODEL §6 encoder preset
+JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+
+
+def _noise(res: dualarm.SimResult) -> np.ndarray:
+    """Measured minus true joint angle, shape (n_rows, 6) [rad]."""
+    return np.column_stack([res[f"q{ij}_meas"] - res[f"q{ij}"] for ij in JOINTS])
+
+
+# ---------------------------------------------------------------- determinism and noise
+
+
+@pytest.mark.parametrize("noise", [{}, ENCODER], ids=["ideal", "encoder"])
+def test_same_config_and_seed_is_bit_identical(noise: dict) -> None:
+    cfg = Config().replace(noise=noise) if noise else Config()
+    a = simulate(cfg)
+    b = simulate(cfg)
+    assert a.status == b.status == "ok"
+    assert np.array_equal(a.data, b.data)
+    # An explicitly passed generator of the same seed is the same run.
+    c = simulate(cfg, rng=np.random.default_rng(cfg.sim.seed))
+    assert np.array_equal(a.data, c.data)
+
+
+def test_smc_and_pd_see_the_same_noise() -> None:
+    """MODEL §6: the SMC run and the PD run of one seed get the same noise sequence."""
+    cfg = Config().replace(noise=ENCODER, sim=dict(seed=7))
+    smc = simulate(cfg)
+    pd_ = simulate(cfg.replace(controller=PD))
+    assert smc.status == pd_.status == "ok"
+    # (q + n) - q recovers n up to one rounding of q + n: |q| < 2 rad, so 2 ulp(2) = 9e-16.
+    assert np.allclose(_noise(smc), _noise(pd_), rtol=0.0, atol=1e-15)
+    # ... and it is really noise of the configured size (not zeros): 30006 samples put the
+    # sample std within ~0.4 % of sigma (1 sigma); 3 % is a > 7 sigma margin.
+    assert np.std(_noise(smc)) == pytest.approx(ENCODER["sigma"], rel=0.03)
+
+
+def test_different_seeds_give_different_noise() -> None:
+    base = Config().replace(noise=ENCODER)
+    a = _noise(simulate(base.replace(sim=dict(seed=1))))
+    b = _noise(simulate(base.replace(sim=dict(seed=2))))
+    assert a.shape == b.shape
+    # Independent draws: they agree nowhere beyond round-off, and are uncorrelated
+    # (|r| ~ 1/sqrt(30006) = 0.006 expected; 0.05 is an 8 sigma margin).
+    assert not np.any(np.abs(a - b) < 1e-15)
+    assert abs(np.corrcoef(a.ravel(), b.ravel())[0, 1]) < 0.05
+
+
+# ---------------------------------------------------------------- chunking and the result object
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [{}, dict(noise=ENCODER), dict(controller=PD, noise=dict(sigma=0.07))],
+    ids=["nominal", "encoder", "pd-dropped"],
+)
+def test_chunked_run_equals_unchunked(overrides: dict) -> None:
+    cfg = Config().replace(**overrides)
+    full = simulate(cfg)
+    chunks: list[np.ndarray] = []
+    part = simulate(cfg, on_chunk=chunks.append, chunk_steps=123)
+    assert part.status == full.status and part.reason == full.reason and part.fail_time == full.fail_time
+    assert np.array_equal(part.data, full.data)
+    assert all(c.shape[1] == len(dualarm.COLUMNS) for c in chunks)
+    assert all(len(c) <= 123 for c in chunks)
+    assert np.array_equal(np.vstack(chunks), full.data)
+    if full.ok:
+        n = len(full.data)
+        assert len(chunks) == math.ceil(n / 123)
+
+
+def test_result_columns_and_lookup() -> None:
+    res = simulate(Config().replace(sim=dict(duration=0.2)))
+    df = res.to_pandas()
+    assert list(df.columns) == list(dualarm.COLUMNS)
+    assert len(set(dualarm.COLUMNS)) == len(dualarm.COLUMNS)
+    assert res.data.shape == (201, len(dualarm.COLUMNS))  # 0.2 s at 1 ms, both ends included
+    assert np.array_equal(res["q11"], df["q11"].to_numpy())
+    assert np.array_equal(res.t, df["t"].to_numpy())
+    # e = q_ref - q (true error, MODEL §5)
+    assert np.array_equal(res["e12"], res["q12_ref"] - res["q12"])
+    with pytest.raises(KeyError, match="no_such_signal"):
+        res["no_such_signal"]
+
+
+def test_ideal_sensor_measures_the_true_state() -> None:
+    res = simulate(Config())
+    for ij in JOINTS:
+        assert np.array_equal(res[f"q{ij}_meas"], res[f"q{ij}"])
+        assert np.array_equal(res[f"qd{ij}_meas"], res[f"qd{ij}"])
+
+
+# ---------------------------------------------------------------- physics on the time series
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        dict(controller=SMC_SAT),
+        {},  # the paper's SMC with sign: force ripple from chattering
+        dict(controller=PD),
+        dict(disturbance=dict(payload_step_weight=1.0, pulse_force=(2.0, 0.0, 0.0))),
+        dict(noise=ENCODER),
+    ],
+    ids=["smc_sat", "smc_sign", "pd", "step+pulse_x", "encoder"],
+)
+def test_newton_along_x(overrides: dict) -> None:
+    """m_o a_x = F_n1 - F_n2 + f_ext,x: the normal forces are all that push the object along x.
+
+    a_x is the central difference of obj_vx over [t_{k-1}, t_{k+1}]. That is exactly
+    the mean of F_x / m_o over the two control periods around t_k (m_o is constant
+    there except at the payload step), so it differs from the sample F_x(t_k) by at
+    most how far F_x moves inside that window. The sampled change of F_x over one
+    period on either side bounds that movement when F_x is monotone between samples;
+    1e-4 N (1e-4 of the ~1 N x-force scale) covers the within-period curvature
+    F'' dt^2 / 6 that samples do not see. A missing or mis-signed force is O(1 N).
+    """
+    res = simulate(Config().replace(**overrides))
+    assert res.ok
+    dt = res.config.sim.dt
+    F = res["f1_n"] - res["f2_n"] + res["fext_x"]
+    v = res["obj_vx"]
+    m = res["obj_mass"]
+    a = (v[2:] - v[:-2]) / (2 * dt)
+    resid = m[1:-1] * a - F[1:-1]
+    moves = np.maximum(np.abs(F[2:] - F[1:-1]), np.abs(F[1:-1] - F[:-2]))
+    assert np.all(np.abs(resid) <= moves + 1e-4)
+    # The relation is not trivially met: the object is really accelerated (MODEL §8,
+    # >= 0.43 N peak on the default circle).
+    assert np.max(np.abs(F)) > 0.4
+
+
+def test_required_friction_coefficient_is_reported() -> None:
+    """mu_req = |F_t| / F_n; holding a 1 kg object with 5 N per side needs mu ~ 1.
+
+    Each contact carries about half the weight tangentially, m_o g / 2 = 4.9 N, against
+    F_n ~ F_d = 5 N, so mu_req >= m_o g / (2 F_d) = 0.98; 0.9 of that allows for the
+    tangential load sharing and the normal-force ripple. Upward: |F_t| is about half
+    the weight plus half the peak inertial load, m_o (g + a_max) / 2, against the
+    smallest normal force, with 20 % margin for unequal sharing. For the quintic law
+    on the default circle (r = 0.1 m, T = 4 s) the peak rate is 1.875 * 2 pi / T =
+    2.9 rad/s and the peak angular acceleration 5.77 * 2 pi / T^2 = 2.3 rad/s^2, so
+    a_max <= r (2.9^2 + 2.3) = 1.1 m/s^2 < 1.5 m/s^2.
+    """
+    for mass in (1.0, 2.0):
+        cfg = Config().replace(controller=SMC_SAT, payload=dict(mass=mass))
+        res = simulate(cfg)
+        assert res.ok
+        g, fd = cfg.sim.gravity, cfg.object.squeeze_force
+        mu = res.metrics["mu_req_max"]
+        assert mu > mass * g / (2 * fd) * 0.9
+        assert mu < 1.2 * mass * (g + 1.5) / 2 / res.metrics["fn_min_N"]
+        # The reported column is the ratio of the reported forces.
+        for i in (1, 2):
+            ratio = np.hypot(res[f"f{i}_ty"], res[f"f{i}_tz"]) / res[f"f{i}_n"]
+            assert np.allclose(res[f"mu{i}"], ratio, rtol=1e-12, atol=0.0)  # same formula, round-off
+        assert mu == pytest.approx(max(res["mu1"].max(), res["mu2"].max()))
