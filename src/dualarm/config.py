@@ -162,8 +162,8 @@ class PathConfig:
     def __post_init__(self) -> None:
         _choice(self, "path", "kind", ("circle", "square"))
         _vec3(self, "center", "path")
-        _positive(self, "path", "radius", "side", "lap_time")
-        _positive(self, "path", "corner_radius", allow_zero=True)
+        # corner_radius > 0: sharp corners would make the reference velocity jump
+        _positive(self, "path", "radius", "side", "lap_time", "corner_radius")
         if 2 * self.corner_radius > self.side:
             raise ConfigError(
                 "path.corner_radius", f"must be at most side/2 = {self.side / 2}; got {self.corner_radius}"

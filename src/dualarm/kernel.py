@@ -491,3 +491,37 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
                 code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)
                 return code, k + 1, t + sub * h
     return OK, min(k1, n), -1.0
+
+
+def _flush_stale_caches() -> None:
+    """Drop the on-disk numba cache of these kernels when ``model/arm.py`` changed.
+
+    numba keys each cached function on its own file only. The kernels here inline the
+    scalar arm functions of ``model/arm.py``, so an edit there would otherwise leave
+    the cached kernels running the old physics. This uses numba's private ``_cache``
+    attribute; if it is absent, nothing happens (a fresh clone has no stale cache).
+    """
+    import hashlib
+    from pathlib import Path
+
+    from dualarm.model import arm as _arm
+
+    digest = hashlib.sha256(Path(_arm.__file__).read_bytes()).hexdigest()
+    for f in (rhs, contacts, control, rk4_step, run):
+        cache_dir = getattr(getattr(f, "_cache", None), "_cache_path", None)
+        if not cache_dir:
+            continue
+        stamp = Path(cache_dir) / f"{f.__name__}.arm_sha256"
+        try:
+            if stamp.read_text() == digest:
+                continue
+        except OSError:
+            pass
+        f._cache.flush()
+        try:
+            stamp.write_text(digest)
+        except OSError:
+            pass
+
+
+_flush_stale_caches()
