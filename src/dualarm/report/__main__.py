@@ -1,0 +1,7 @@
+"""``python -m dualarm.report RESULTS_DIR``: the same as ``dualarm-report``."""
+
+import sys
+
+from dualarm.report import main
+
+sys.exit(main())

@@ -1,0 +1,38 @@
+"""A Hydra callback that builds the report when a multirun (a study or a sweep) ends.
+
+Hydra stays at the edge: this is the only module of :mod:`dualarm.report` that imports
+it. Enable it in a study's config::
+
+    hydra:
+      callbacks:
+        report:
+          _target_: dualarm.report.callback.ReportCallback
+
+A report that cannot be built (e.g. every run was interrupted) is logged as a warning:
+it never turns a finished sweep into an error.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+
+from dualarm.report import ReportError, build_report
+
+log = logging.getLogger(__name__)
+
+
+class ReportCallback(Callback):
+    """Build ``report.md`` and ``report.html`` in the sweep folder at the end of a multirun."""
+
+    def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        sweep_dir = Path(str(config.hydra.sweep.dir))
+        try:
+            path = build_report(sweep_dir)
+        except ReportError as exc:
+            log.warning("report not built: %s", exc)
+            return
+        log.info("report written: %s", path)

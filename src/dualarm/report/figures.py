@@ -1,0 +1,366 @@
+"""The report's figures (matplotlib, Agg canvas, PNG), after the paper's figures 3-13.
+
+Figures are built as :class:`matplotlib.figure.Figure` objects, not through pyplot: they
+render headless on the Agg canvas and never change the user's matplotlib backend.
+
+Each function draws from the runs' time series only and returns the :class:`Figure`
+it wrote, or None when the folder holds nothing to draw. Which run stands for a Table 2
+cell: its lowest seed.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure as MplFigure
+
+from dualarm.report.load import CFG, CHOICES, Results
+from dualarm.report.tables import ISE_COLS, Cell, controller_order, run_label, sig
+
+DPI = 100
+ARM_COLORS = {1: "tab:blue", 2: "tab:orange"}
+JOINT_COLORS = ["tab:blue", "tab:orange", "tab:green"]
+
+
+@dataclass
+class Figure:
+    """A PNG the report embeds."""
+
+    path: Path
+    title: str
+    caption: str
+
+
+def _subplots(nrows: int, ncols: int, figsize: tuple[float, float], **kw) -> tuple[MplFigure, np.ndarray]:
+    """A figure on matplotlib's Agg canvas, without pyplot: headless, and the user's backend is left alone."""
+    fig = MplFigure(figsize=figsize)
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def _save(fig: MplFigure, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+
+
+def _pick(cell: Cell) -> str:
+    """The run_dir that stands for a cell: the lowest seed, then the first folder."""
+    runs = cell.runs.sort_values(["seed", "run_dir"])
+    return str(runs["run_dir"].iloc[0])
+
+
+def _names(res: Results, run_dirs: list[str]) -> str:
+    """Short labels of the plotted runs, with their seeds (the folders are in the provenance)."""
+    rows = res.runs.set_index("run_dir")
+    return "; ".join(f"{run_label(res, rows.loc[d])} (seed {rows.loc[d, 'seed']})" for d in run_dirs)
+
+
+def _cells_with_ts(res: Results, cells: list[Cell], paper_row: str, label_prefix: str = "") -> list[Cell]:
+    out = [
+        c
+        for c in cells
+        if c.scenario.paper_row == paper_row
+        and not c.variant
+        and not c.missing
+        and c.scenario.label.startswith(label_prefix)
+        and res.has_timeseries(_pick(c))
+    ]
+    return sorted(out, key=lambda c: controller_order(c.controller))
+
+
+def _mark_failure(ax: Axes, res: Results, run_dir: str) -> None:
+    row = res.runs[res.runs["run_dir"] == run_dir].iloc[0]
+    if row["status"] != "ok" and not math.isnan(float(row["fail_time"])):
+        ax.axvline(float(row["fail_time"]), color="red", ls=":", lw=1.2)
+        ax.text(float(row["fail_time"]), 0.05, "dropped ", color="red", transform=ax.get_xaxis_transform(), ha="right")
+
+
+def paths_figure(res: Results, cells: list[Cell], path: str, out: Path, fig_no: str) -> Figure | None:
+    """Desired and followed end-effector paths of both arms, top view (paper figs 3 and 6)."""
+    chosen = _cells_with_ts(res, cells, path)
+    if not chosen:
+        return None
+    fig, axes = _subplots(1, len(chosen), (5 * len(chosen), 4.8))
+    for ax, cell in zip(axes[0], chosen, strict=True):
+        df = res.timeseries(_pick(cell))
+        for i in (1, 2):
+            ax.plot(df[f"ee{i}_x_ref"], df[f"ee{i}_y_ref"], "--", color="k", lw=1, label="desired" if i == 1 else None)
+            ax.plot(df[f"ee{i}_x"], df[f"ee{i}_y"], color=ARM_COLORS[i], lw=1.2, label=f"arm {i} followed")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"{path}: {cell.controller}")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    name = out / f"paths_{path}.png"
+    _save(fig, name)
+    runs = _names(res, [_pick(c) for c in chosen])
+    return Figure(
+        name,
+        f"Desired and followed paths, {path} (paper fig. {fig_no})",
+        "Top view of both end-effectors (x-y). Errors are a few millimetres at most, barely visible at this "
+        f"scale: the error figures show them. Runs: {runs}.",
+    )
+
+
+def error_figure(res: Results, chosen: list[Cell], name: str, title: str, note: str, out: Path) -> Figure | None:
+    """Joint errors of arm 1 and arm 2 [mrad] and end-effector errors [mm] against t, one column per cell."""
+    if not chosen:
+        return None
+    fig, axes = _subplots(3, len(chosen), (5 * len(chosen), 8), sharex="col")
+    for col, cell in enumerate(chosen):
+        run_dir = _pick(cell)
+        df = res.timeseries(run_dir)
+        t = df["t"].to_numpy()
+        for arm in (1, 2):
+            ax = axes[arm - 1, col]
+            for j in (1, 2, 3):
+                ax.plot(t, 1e3 * df[f"e{arm}{j}"], color=JOINT_COLORS[j - 1], lw=1, label=f"e{arm}{j}")
+            ax.set_ylabel(f"arm {arm} joint error [mrad]")
+            ax.legend(loc="upper right", fontsize=8)
+        ax = axes[2, col]
+        for i in (1, 2):
+            d = df[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
+            ax.plot(t, 1e3 * np.linalg.norm(d, axis=1), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
+        ax.set_ylabel("end-effector error [mm]")
+        ax.set_xlabel("t [s]")
+        ax.legend(loc="upper right", fontsize=8)
+        axes[0, col].set_title(f"{cell.scenario.label}: {cell.controller}")
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+            _mark_failure(ax, res, run_dir)
+    path = out / f"{name}.png"
+    _save(fig, path)
+    runs = _names(res, [_pick(c) for c in chosen])
+    return Figure(path, title, f"{note} Runs: {runs}.")
+
+
+def force_figure(
+    res: Results, chosen: list[Cell], name: str, title: str, out: Path, mark_step: bool = False
+) -> Figure | None:
+    """Normal contact forces f1_n, f2_n against the desired squeeze (paper figs 10 and 11)."""
+    if not chosen:
+        return None
+    fig, axes = _subplots(1, len(chosen), (5 * len(chosen), 3.8), sharey=True)
+    notes = []
+    for ax, cell in zip(axes[0], chosen, strict=True):
+        run_dir = _pick(cell)
+        df = res.timeseries(run_dir)
+        cfg = res.configs[run_dir]
+        fd = float(cfg["object"]["squeeze_force"])
+        ax.plot(df["t"], df["f1_n"], color=ARM_COLORS[1], lw=1, label="F1 (arm 1)")
+        ax.plot(df["t"], df["f2_n"], color=ARM_COLORS[2], lw=1, label="F2 (arm 2)")
+        ax.axhline(fd, color="k", ls="--", lw=1, label=f"desired {sig(fd)} N")
+        if mark_step:
+            ts = float(cfg["disturbance"]["payload_step_time"])
+            w = float(cfg["disturbance"]["payload_step_weight"])
+            ax.axvline(ts, color="red", ls=":", lw=1.2, label=f"payload step +{sig(w)} N")
+            notes.append(f"step of {sig(w)} N at t = {sig(ts)} s")
+        _mark_failure(ax, res, run_dir)
+        ax.set_title(f"{cell.scenario.label}: {cell.controller}")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("normal force [N]")
+        ax.legend(loc="lower right", fontsize=8)
+        ax.grid(alpha=0.3)
+    path = out / f"{name}.png"
+    _save(fig, path)
+    runs = _names(res, [_pick(c) for c in chosen])
+    extra = f" The {notes[0]} is marked." if notes else ""
+    return Figure(
+        path,
+        title,
+        "Each contact's force differs from the other by m_o a_x (MODEL §8), so F1 and F2 swing in opposite "
+        f"directions around the mean squeeze.{extra} Runs: {runs}.",
+    )
+
+
+def series_columns(res: Results, param: str, swept: list[str]) -> list[str]:
+    """Columns that tell the lines of a sweep plot apart: varying choices, other swept keys.
+
+    A parameter fixed by its group's option (``payload.mass`` by ``payload=heavy``) does not
+    split its own lines by that option; a swept one (``controller.eps``) does.
+    """
+    group = param[len(CFG) :].split(".")[0]
+    cols = [c for c in CHOICES if res.runs[c].nunique() > 1 and (param in swept or c != group)]
+    return cols + [c for c in swept if c != param]
+
+
+def sweep_params(res: Results) -> list[str]:
+    """Scalar numeric config keys a study varied over at least 3 values within one series."""
+    runs = res.runs
+    swept = res.swept()
+    out = []
+    for col in sorted(c for c in runs.columns if c.startswith(CFG)):
+        if col in ("cfg.sim.seed",):
+            continue
+        values = runs[col]
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
+            continue
+        if values.nunique() < 3:
+            continue
+        keys = series_columns(res, col, swept)
+        counts = runs.groupby(keys)[col].nunique() if keys else pd.Series([values.nunique()])
+        if (counts >= 3).any():
+            out.append(col)
+    return out
+
+
+def sweep_figure(res: Results, param: str, out: Path) -> Figure | None:
+    """ISE sum, chattering, max end-effector error and max mu_req against a swept parameter."""
+    runs = res.runs.copy()
+    swept = res.swept()
+    keys = series_columns(res, param, swept)
+    runs["ise_sum"] = runs[ISE_COLS].astype(float).sum(axis=1)
+    panels = [
+        ("ise_sum", "ISE sum over 6 joints [rad²·s]"),
+        ("chattering", "chattering [N·m/s]"),
+        ("ee_max_mm", "max end-effector error [mm]"),
+        ("mu_req_max", "max μ_req"),
+    ]
+    fig, axes = _subplots(2, 2, (10, 7), sharex=True)
+    groups = runs.groupby(keys) if keys else [((), runs)]
+    failed_notes = []
+    drawn = 0
+    for key, grp in groups:
+        if grp[param].nunique() < 2:
+            continue
+        vals = key if isinstance(key, tuple) else (key,)
+        label = " · ".join(f"{c.removeprefix(CFG)}={v}" for c, v in zip(keys, vals, strict=True)) or "runs"
+        ok = grp[grp["status"] == "ok"]
+        for (metric, _), ax in zip(panels, axes.flat, strict=True):
+            mean = ok.groupby(param)[metric].mean().sort_index()
+            ax.plot(mean.index, mean.to_numpy(), "o-", label=label)
+        for _, r in grp[grp["status"] != "ok"].iterrows():
+            failed_notes.append(f"{label} at {param[len(CFG) :]} = {sig(float(r[param]))} ({r['reason']})")
+            for ax in axes.flat:
+                ax.plot([r[param]], [0.02], "x", color="red", transform=ax.get_xaxis_transform(), ms=9)
+        drawn += 1
+    if drawn == 0:
+        return None
+    values = runs[param].astype(float)
+    pos = values[values > 0]
+    for (metric, ylabel), ax in zip(panels, axes.flat, strict=True):
+        ax.set_ylabel(ylabel)
+        if metric in ("ise_sum", "chattering"):
+            ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+        if len(pos) and pos.max() / pos.min() > 20:
+            if (values <= 0).any():
+                ax.set_xscale("symlog", linthresh=float(pos.min()))
+                ax.set_xlim(-0.5 * float(pos.min()), 2 * float(pos.max()))
+            else:
+                ax.set_xscale("log")
+                ax.set_xlim(float(pos.min()) / 2, 2 * float(pos.max()))
+    for ax in axes[1]:
+        ax.set_xlabel(param[len(CFG) :])
+    axes[0, 0].legend(fontsize=8)
+    name = param[len(CFG) :].replace(".", "_")
+    path = out / f"sweep_{name}.png"
+    _save(fig, path)
+    note = " Red crosses: runs that failed, not plotted: " + "; ".join(failed_notes) + "." if failed_notes else ""
+    return Figure(
+        path,
+        f"Metrics against {param[len(CFG) :]}",
+        f"Each line is one combination of the other choices; points average over seeds; parameter values are "
+        f"read from each run's embedded config.{note}",
+    )
+
+
+def overview_figure(res: Results, out: Path, limit: int = 4) -> Figure | None:
+    """Fallback for folders outside Table 2: end-effector error and normal forces of a few runs."""
+    dirs = [d for d in res.runs["run_dir"] if res.has_timeseries(d)][:limit]
+    if not dirs:
+        return None
+    fig, axes = _subplots(2, len(dirs), (5 * len(dirs), 6), sharex="col")
+    for col, run_dir in enumerate(dirs):
+        df = res.timeseries(run_dir)
+        t = df["t"].to_numpy()
+        for i in (1, 2):
+            d = df[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
+            axes[0, col].plot(t, 1e3 * np.linalg.norm(d, axis=1), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
+            axes[1, col].plot(t, df[f"f{i}_n"], color=ARM_COLORS[i], lw=1, label=f"F{i}")
+        fd = float(res.configs[run_dir]["object"]["squeeze_force"])
+        axes[1, col].axhline(fd, color="k", ls="--", lw=1, label=f"desired {sig(fd)} N")
+        axes[0, col].set_ylabel("end-effector error [mm]")
+        axes[1, col].set_ylabel("normal force [N]")
+        axes[1, col].set_xlabel("t [s]")
+        axes[0, col].set_title(run_dir if len(run_dir) < 40 else "…" + run_dir[-39:], fontsize=8)
+        for ax in axes[:, col]:
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=8)
+            _mark_failure(ax, res, run_dir)
+    path = out / "overview.png"
+    _save(fig, path)
+    return Figure(path, "Run overview", f"End-effector error and contact forces. Runs: {_names(res, dirs)}.")
+
+
+def all_figures(res: Results, cells: list[Cell], out: Path) -> list[Figure]:
+    """Every figure the folder's runs allow, in the paper's order, then the sweeps."""
+    out.mkdir(parents=True, exist_ok=True)
+    figs: list[Figure | None] = []
+    figs.append(paths_figure(res, cells, "circle", out, "3"))
+    figs.append(
+        error_figure(
+            res,
+            _cells_with_ts(res, cells, "circle"),
+            "errors_circle",
+            "Tracking error, circle (paper figs. 4 and 5)",
+            "Joint errors e_ij = q_ref - q of each arm and the end-effector position error.",
+            out,
+        )
+    )
+    figs.append(paths_figure(res, cells, "square", out, "6"))
+    figs.append(
+        error_figure(
+            res,
+            _cells_with_ts(res, cells, "square"),
+            "errors_square",
+            "Tracking error, square (paper figs. 7 and 8)",
+            "The reference acceleration steps where straights meet the rounded corners: the paper's "
+            "'deviation at the corners'.",
+            out,
+        )
+    )
+    figs.append(
+        force_figure(
+            res, _cells_with_ts(res, cells, "circle"), "forces_circle", "Contact forces, circle (paper fig. 10)", out
+        )
+    )
+    figs.append(
+        force_figure(
+            res,
+            _cells_with_ts(res, cells, "mass_disturbance_1N"),
+            "forces_payload_step",
+            "Contact forces under the payload step (paper fig. 11)",
+            out,
+            mark_step=True,
+        )
+    )
+    noise_cells = _cells_with_ts(res, cells, "noise_sigma_0.1")
+    for label in dict.fromkeys(c.scenario.label for c in noise_cells):
+        chosen = [c for c in noise_cells if c.scenario.label == label]
+        noise = str(chosen[0].runs["noise"].iloc[0])
+        figs.append(
+            error_figure(
+                res,
+                chosen,
+                f"noise_{noise}",
+                f"Tracking under noise: {label} (paper figs. 12 and 13)",
+                "True errors (the controller saw noisy angles). A red dotted line marks where the object was dropped.",
+                out,
+            )
+        )
+    for param in sweep_params(res):
+        figs.append(sweep_figure(res, param, out))
+    made = [f for f in figs if f is not None]
+    if not made:
+        fallback = overview_figure(res, out)
+        if fallback is not None:
+            made.append(fallback)
+    return made

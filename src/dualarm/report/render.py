@@ -1,0 +1,145 @@
+"""One document, two renderings: Markdown (``report.md``) and self-contained HTML (``report.html``).
+
+A document is a list of blocks:
+
+- :class:`Heading`, :class:`Para` (text; Markdown-style ``**bold**`` is not interpreted),
+  :class:`Bullets`;
+- :class:`TableBlock` (a :class:`~dualarm.report.tables.Table`);
+- :class:`FigureBlock` (a PNG: linked relatively from Markdown, embedded as base64 in HTML);
+- :class:`Details` (a collapsible block of preformatted text, e.g. a config's JSON).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from dualarm.report.tables import SPAN, Table
+
+
+@dataclass
+class Heading:
+    level: int
+    text: str
+
+
+@dataclass
+class Para:
+    text: str
+
+
+@dataclass
+class Bullets:
+    items: list[str]
+
+
+@dataclass
+class TableBlock:
+    table: Table
+
+
+@dataclass
+class FigureBlock:
+    path: Path
+    title: str
+    caption: str
+
+
+@dataclass
+class Details:
+    summary: str
+    text: str
+    lang: str = ""
+
+
+Block = Heading | Para | Bullets | TableBlock | FigureBlock | Details
+
+
+def _md_cell(text: str) -> str:
+    return "" if text == SPAN else text.replace("|", "\\|").replace("\n", " ")
+
+
+def to_markdown(blocks: list[Block], base: Path) -> str:
+    """Render to Markdown; figure links are relative to ``base`` (the report's folder)."""
+    out: list[str] = []
+    for b in blocks:
+        if isinstance(b, Heading):
+            out.append("#" * b.level + " " + b.text)
+        elif isinstance(b, Para):
+            out.append(b.text)
+        elif isinstance(b, Bullets):
+            out.append("\n".join(f"- {item}" for item in b.items))
+        elif isinstance(b, TableBlock):
+            t = b.table
+            lines = ["| " + " | ".join(_md_cell(h) for h in t.header) + " |"]
+            lines.append("|" + "|".join("---" for _ in t.header) + "|")
+            lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in t.rows]
+            out.append("\n".join(lines))
+        elif isinstance(b, FigureBlock):
+            rel = Path(os.path.relpath(b.path, base)).as_posix()
+            out.append(f"![{b.title}]({rel})\n\n*{b.title}.* {b.caption}")
+        elif isinstance(b, Details):
+            out.append(
+                f"<details><summary>{html.escape(b.summary)}</summary>\n\n```{b.lang}\n{b.text}\n```\n\n</details>"
+            )
+    return "\n\n".join(out) + "\n"
+
+
+CSS = """
+body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em; color: #222; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.85em; }
+th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; }
+th { background: #eee; } td:first-child, td:nth-child(2) { text-align: left; }
+td.dropped { color: #b00; text-align: center; }
+figure { margin: 1.5em 0; } figure img { max-width: 100%; } figcaption { font-size: 0.9em; color: #444; }
+pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; font-size: 0.8em; }
+"""
+
+
+def _html_row(row: list[str], tag: str) -> str:
+    cells: list[str] = []
+    for cell in row:
+        if cell == SPAN and cells:
+            # widen the previous cell
+            prev = cells[-1]
+            span = int(prev.split('colspan="')[1].split('"')[0]) + 1 if 'colspan="' in prev else 2
+            body = prev.split(">", 1)[1]
+            cells[-1] = f'<{tag} colspan="{span}" class="dropped">{body}'
+            continue
+        cells.append(f"<{tag}>{html.escape(cell)}</{tag}>")
+    return "<tr>" + "".join(cells) + "</tr>"
+
+
+def to_html(blocks: list[Block], title: str) -> str:
+    """Render to one self-contained HTML page (figures embedded as base64 PNG)."""
+    out = [
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>{html.escape(title)}</title><style>{CSS}</style></head><body>",
+    ]
+    for b in blocks:
+        if isinstance(b, Heading):
+            out.append(f"<h{b.level}>{html.escape(b.text)}</h{b.level}>")
+        elif isinstance(b, Para):
+            out.append(f"<p>{html.escape(b.text)}</p>")
+        elif isinstance(b, Bullets):
+            out.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in b.items) + "</ul>")
+        elif isinstance(b, TableBlock):
+            t = b.table
+            rows = [_html_row(t.header, "th")] + [_html_row(r, "td") for r in t.rows]
+            out.append("<table>" + "".join(rows) + "</table>")
+        elif isinstance(b, FigureBlock):
+            data = base64.b64encode(Path(b.path).read_bytes()).decode("ascii")
+            out.append(
+                f'<figure><img alt="{html.escape(b.title)}" src="data:image/png;base64,{data}">'
+                f"<figcaption><b>{html.escape(b.title)}.</b> {html.escape(b.caption)}</figcaption></figure>"
+            )
+        elif isinstance(b, Details):
+            out.append(
+                f"<details><summary>{html.escape(b.summary)}</summary><pre>{html.escape(b.text)}</pre></details>"
+            )
+    out.append("</body></html>")
+    return "\n".join(out)

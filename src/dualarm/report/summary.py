@@ -1,0 +1,226 @@
+"""The "what agrees and what does not" paragraph, computed from the numbers of a report."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from dualarm.report.load import Results
+from dualarm.report.tables import THETA, Cell, Comparison, Scenario, drop_text, paper_table2, sig
+
+
+def hold_errors(res: Results, run_dir: str) -> tuple[float, float]:
+    """Errors over the final hold (path at rest, ``t > cfg.path.lap_time``) of one run.
+
+    Returns
+    -------
+    ee_mm : float
+        Mean end-effector position error of both arms [mm].
+    joint_min_mrad : float
+        The smallest, over the six joints, of the mean |e_ij| [mrad].
+        Both NaN when the run has no time series or no hold.
+    """
+    if not res.has_timeseries(run_dir):
+        return math.nan, math.nan
+    df = res.timeseries(run_dir)
+    lap = float(res.configs[run_dir]["path"]["lap_time"])
+    hold = df[df["t"] > lap]
+    if hold.empty:
+        return math.nan, math.nan
+    errs = []
+    for i in (1, 2):
+        d = hold[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - hold[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
+        errs.append(np.linalg.norm(d, axis=1).mean())
+    joint = min(float(hold[f"e{ij}"].abs().mean()) for ij in ("11", "12", "13", "21", "22", "23"))
+    return 1e3 * float(np.mean(errs)), 1e3 * joint
+
+
+# End-effector error beyond which a run has left its path [mm]: the default squeeze
+# compression (F_d / k_e = 10 mm) and a tenth of the circle's radius.
+PATH_LOST_MM = 10.0
+
+
+def path_lost_time(res: Results, cell: Cell) -> float:
+    """First time [s] an end-effector of the cell's first run is more than PATH_LOST_MM off; NaN if never."""
+    run_dir = str(cell.runs.sort_values(["seed", "run_dir"])["run_dir"].iloc[0])
+    if not res.has_timeseries(run_dir):
+        return math.nan
+    df = res.timeseries(run_dir)
+    err = np.zeros(len(df))
+    for i in (1, 2):
+        d = df[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
+        err = np.maximum(err, 1e3 * np.linalg.norm(d, axis=1))
+    hit = np.flatnonzero(err > PATH_LOST_MM)
+    return float(df["t"].iloc[hit[0]]) if len(hit) else math.nan
+
+
+def shifted_copies(paper: pd.DataFrame, rtol: float = 0.01) -> list[tuple[str, str, str, int, int]]:
+    """Rows of the paper's table that repeat another row of the same controller shifted one column left.
+
+    Value k of row B is compared with value k + 1 of row A, within ``rtol`` (1 %: the
+    paper prints the same number with 2-4 digits, e.g. 0.0797 and 0.079).
+
+    Returns
+    -------
+    list of (controller, row B, row A, matches, compared)
+        Only pairs where at least 4 of the 5 shifted values match.
+    """
+    cols = [c for c in paper.columns if c.startswith("theta")]
+    out = []
+    for ctrl in paper["controller"].unique():
+        rows = paper[paper["controller"] == ctrl]
+        for _, b in rows.iterrows():
+            for _, a in rows.iterrows():
+                if a["scenario"] == b["scenario"]:
+                    continue
+                pairs = [
+                    (float(b[cols[k]]), float(a[cols[k + 1]]))
+                    for k in range(len(cols) - 1)
+                    if b[cols[k]].strip() and a[cols[k + 1]].strip()
+                ]
+                hits = sum(abs(x - y) <= rtol * max(abs(x), abs(y)) for x, y in pairs)
+                if hits >= 4:
+                    out.append((ctrl, b["scenario"], a["scenario"], hits, len(pairs)))
+    return out
+
+
+def sweep_sentences(res: Results) -> list[str]:
+    """One sentence per swept parameter: ISE sum and chattering at its smallest and largest value."""
+    from dualarm.report.figures import series_columns, sweep_params
+
+    out = []
+    runs = res.runs.copy()
+    runs["ise_sum"] = runs[[f"ise{j}" for j in ("11", "12", "13", "21", "22", "23")]].astype(float).sum(axis=1)
+    swept = res.swept()
+    for param in sweep_params(res):
+        keys = series_columns(res, param, swept)
+        ok = runs[runs["status"] == "ok"]
+        parts = []
+        for key, grp in ok.groupby(keys) if keys else [((), ok)]:
+            mean = grp.groupby(param)[["ise_sum", "chattering"]].mean().sort_index()
+            if len(mean) < 2:
+                continue
+            lo, hi = mean.index[0], mean.index[-1]
+            vals = key if isinstance(key, tuple) else (key,)
+            name = " · ".join(str(v) for v in vals) or "all runs"
+            parts.append(
+                f"{name}: chattering {sig(mean['chattering'].iloc[0])} → {sig(mean['chattering'].iloc[-1])} N·m/s and "
+                f"ISE sum {sig(mean['ise_sum'].iloc[0])} → {sig(mean['ise_sum'].iloc[-1])} rad²·s "
+                f"from {sig(lo)} to {sig(hi)}"
+            )
+        bad = runs[runs["status"] != "ok"]
+        if len(bad) and parts:
+            where = ", ".join(sorted({sig(float(v)) for v in bad[param]}, key=float))
+            parts.append(f"{len(bad)} failed run(s), at {param.removeprefix('cfg.')} = {where}, are left out")
+        if parts:
+            out.append(f"Sweep over {param.removeprefix('cfg.')}: " + "; ".join(parts) + ".")
+    return out
+
+
+def _orders(x: float) -> str:
+    return f"{math.log10(x):.0f}" if x > 0 and math.isfinite(x) else "?"
+
+
+def summary(res: Results, comps: list[Comparison]) -> str:
+    """One paragraph: where the reproduction agrees with the paper and where it does not."""
+    s: list[str] = []
+    paper = paper_table2()
+    paper_vals = [float(v) for c in paper.columns[2:] for v in paper[c] if v.strip()]
+    ours = [1e3 * float(v) for c in comps for cell in (c.smc, c.pd) if cell is not None and cell.ok for v in cell.ise]
+    if ours:
+        ratio = max(paper_vals) / max(ours)
+        s.append(
+            f"Magnitudes: our largest Table 2 entry is {sig(max(ours))}×10⁻³ rad²·s against the paper's "
+            f"{sig(max(paper_vals), 5)}×10⁻³, about {_orders(ratio)} orders of magnitude apart, as expected for a "
+            "model tracking to millimetres (MODEL §9 item 8); only orderings and ratios are compared."
+        )
+    compared = [c for c in comps if c.wins is not None]
+    if compared:
+        wins = "; ".join(f"{c.scenario.label} {c.wins}/6 (paper {c.paper_wins[0]}/{c.paper_wins[1]})" for c in compared)
+        all_win = all(c.wins == 6 for c in compared)
+        s.append(
+            "SMC against PD, joints where SMC's ISE is lower: "
+            + wins
+            + (
+                ". The paper's claim that SMC is better in all conditions holds here on every joint."
+                if all_win
+                else ". The paper's claim that SMC is better in all conditions does not hold on every joint here."
+            )
+        )
+        agree = sum(int(((c.ours < 1) == (c.paper < 1))[~np.isnan(c.paper)].sum()) for c in compared)
+        total = sum(int((~np.isnan(c.paper)).sum()) for c in compared)
+        s.append(f"The ordering of SMC and PD per joint agrees with the paper's table on {agree} of {total} joints.")
+    # The paper's PD entries below its own SMC's (e.g. circle PD θ12 = 0.0005, θ13 = 0.001).
+    odd: list[str] = []
+    pd_runs: list[tuple[Scenario, str]] = []
+    for c in comps:
+        bad = [k for k in range(6) if not math.isnan(c.paper[k]) and c.paper[k] > 1]
+        if not bad:
+            continue
+        pd_vals = paper[(paper["scenario"] == c.scenario.paper_row) & (paper["controller"] == "PD")].iloc[0]
+        names = ", ".join(f"{THETA[k]} = {pd_vals[f'theta{THETA[k][1:]}']}" for k in bad)
+        if c.wins is None:
+            continue
+        ours_k = ", ".join(f"{THETA[k]} {sig(1e3 * c.pd.ise[k])}" for k in bad)
+        repro = [k for k in bad if c.ours[k] > 1]
+        tag = "reproduced" if len(repro) == len(bad) else "not reproduced"
+        odd.append(f"{c.scenario.label}: paper PD {names} (below its SMC) — {tag}, our PD gives {ours_k}")
+        if tag == "not reproduced" and c.pd is not None:
+            pd_runs.append((c.scenario, str(c.pd.runs["run_dir"].iloc[0])))
+    if odd:
+        s.append("The paper's near-zero PD entries: " + "; ".join(odd) + ".")
+    if pd_runs:
+        sc, run_dir = pd_runs[0]
+        sag, joint_min = hold_errors(res, run_dir)
+        why = (
+            "PD compensates the arms' own gravity but has no model of the load, so it sags under the 5 N squeeze "
+            "and the payload, and every joint carries a steady error"
+        )
+        if not math.isnan(sag):
+            why += (
+                f" (in {sc.label}, during the final hold PD's end-effectors stay {sig(sag)} mm off their commands and "
+                f"its smallest mean joint error is {sig(joint_min)} mrad)"
+            )
+        s.append("Why: " + why + "; near-zero ISE on a joint that carries the load is not reachable for this PD.")
+    noisy = [c for c in comps if c.scenario.paper_row == "noise_sigma_0.1"]
+    for c in noisy:
+        cells = [(n, cell) for n, cell in (("SMC", c.smc), ("PD", c.pd)) if cell is not None]
+        failed = [(n, cell) for n, cell in cells if not cell.ok]
+        texts = []
+        for n, cell in failed:
+            text = f"{n} {drop_text(cell.runs)}"
+            t_off = path_lost_time(res, cell)
+            if not math.isnan(t_off):
+                text += f", though it was already over {sig(PATH_LOST_MM)} mm off the path at t = {sig(t_off, 4)} s"
+            texts.append(text)
+        if failed and len(failed) == len(cells):
+            who = "both controllers" if len(cells) == 2 else "the controller"
+            s.append(f"{c.scenario.label}: {who} lost the object ({'; '.join(texts)}), as MODEL §6 expects.")
+        elif failed:
+            s.append(f"{c.scenario.label}: {'; '.join(texts)}; the other controller held it.")
+        elif c.wins is not None:
+            s.append(f"{c.scenario.label}: both held the object; SMC lower on {c.wins}/6 joints.")
+    for ctrl, b, a, hits, n in shifted_copies(paper) if compared else []:
+        s.append(
+            f"Note on the paper's table: its {ctrl} row '{b}' repeats its row '{a}' shifted one column to the left "
+            f"({hits} of {n} values equal within 1 %), so it may not be an independent result."
+        )
+    s += sweep_sentences(res)
+    mu = res.runs.loc[res.runs["status"] == "ok", "mu_req_max"].astype(float)
+    if len(mu):
+        s.append(
+            f"Grip: max μ_req over the runs that held the object ranges {sig(mu.min())} … {sig(mu.max())}"
+            + (
+                "; above 1 a 5 N squeeze on a 1 kg object needs more friction than most grippers have (MODEL §3)."
+                if mu.max() > 1
+                else "."
+            )
+        )
+    if not s:
+        return "No run of the paper's Table 2 scenarios is in this folder, so nothing is compared with the paper."
+    return " ".join(s)
+
+
+__all__ = ["hold_errors", "path_lost_time", "shifted_copies", "summary", "sweep_sentences"]

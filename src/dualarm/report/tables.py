@@ -1,0 +1,434 @@
+"""The report's tables: Table 2 rebuilt beside the paper's, SMC/PD ratios, per-run metrics.
+
+A table is a :class:`Table` of strings, rendered to Markdown and HTML by
+:mod:`dualarm.report.render`. The numbers behind Table 2 are also returned as a
+DataFrame (written to ``table2.csv`` at full precision).
+
+Scenarios of the paper's Table 2 (MODEL §6) and how runs map to them, by their choice
+names (payload ``nominal`` and uncertainty ``none`` in every case):
+
+=========================  ===========================================================
+paper row                  runs
+=========================  ===========================================================
+``circle``                 path circle, disturbance none, noise none
+``square``                 path square, disturbance none, noise none
+``mass_disturbance_1N``    path circle, disturbance payload_step, noise none
+``noise_sigma_0.1``        path circle, disturbance none, any noise (encoder,
+                           gaussian_paper, gaussian_sigma01, ...): one row each
+=========================  ===========================================================
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+import pandas as pd
+
+from dualarm.report.load import CHOICES, Results
+
+JOINTS = ["11", "12", "13", "21", "22", "23"]
+ISE_COLS = [f"ise{j}" for j in JOINTS]
+THETA = [f"θ{j}" for j in JOINTS]
+GAP = "—"
+SPAN = "\x00span"  # a cell merged into the one on its left (colspan in HTML, empty in Markdown)
+PAPER_ROWS = ["circle", "square", "mass_disturbance_1N", "noise_sigma_0.1"]
+PAPER_CONTROLLERS = {"smc": "SMC", "pd": "PD"}  # our choice name -> the paper's row label
+NOISE_ORDER = ["encoder", "gaussian_paper", "gaussian_sigma01"]
+# The paper grid whose absence is reported as "missing": MODEL §9 item 7 makes the
+# encoder level the noise comparison.
+GRID = [("circle", "none", "none"), ("square", "none", "none"), ("circle", "payload_step", "none")]
+GRID_NOISE = ("circle", "none", "encoder")
+PLAIN = ("none", "nominal", "default")  # choice values a short run label leaves out
+
+
+@dataclass
+class Table:
+    """A table of already formatted cells."""
+
+    header: list[str]
+    rows: list[list[str]] = field(default_factory=list)
+
+
+def sig(value: float, digits: int = 3) -> str:
+    """A number with ``digits`` significant digits; NaN -> "—".
+
+    Positional between 1e-4 and 1e6 (``0.000322``, ``1940``), scientific outside
+    (``3.11e-10``), so that tiny ISE values stay readable.
+    """
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return GAP
+    value = float(value)
+    if math.isinf(value):
+        return "∞" if value > 0 else "-∞"
+    if value == 0:
+        return "0"
+    if not 1e-4 <= abs(value) < 1e6:
+        return np.format_float_scientific(value, precision=digits - 1, unique=False, trim="-", exp_digits=1)
+    return np.format_float_positional(value, precision=digits, unique=False, fractional=False, trim="-")
+
+
+def paper_table2() -> pd.DataFrame:
+    """The paper's Table 2 as printed: strings, ``""`` where the paper has a gap.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``scenario, controller, theta11 ... theta23`` (ISE x 1e-3 rad^2 s).
+    """
+    text = resources.files("dualarm").joinpath("data", "paper_table2.csv").read_text(encoding="utf-8")
+    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    header, body = rows[0], rows[1:]
+    return pd.DataFrame(body, columns=header, dtype=str)
+
+
+def paper_notes() -> list[str]:
+    """The comment lines of the shipped CSV (its own description of the source)."""
+    text = resources.files("dualarm").joinpath("data", "paper_table2.csv").read_text(encoding="utf-8")
+    return [line.lstrip("# ").rstrip() for line in text.splitlines() if line.lstrip().startswith("#")]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A row group of Table 2: which paper row it compares with, and its label."""
+
+    order: tuple[int, int, str]
+    paper_row: str
+    label: str
+
+
+def scenario_of(row: pd.Series) -> Scenario | None:
+    """The Table 2 scenario of a run (by its choice names), or None if it is not one."""
+    if row["payload"] != "nominal" or row["uncertainty"] != "none":
+        return None
+    path, dist, noise = row["path"], row["disturbance"], row["noise"]
+    suffix = "" if row["object"] == "default" else f" (object {row['object']})"
+    if dist == "none" and noise == "none" and path in ("circle", "square"):
+        i = PAPER_ROWS.index(path)
+        return Scenario((i, 0, row["object"]), path, f"{path}, nominal{suffix}")
+    if path == "circle" and dist == "payload_step" and noise == "none":
+        return Scenario((2, 0, row["object"]), "mass_disturbance_1N", f"circle + payload step (1 N){suffix}")
+    if path == "circle" and dist == "none" and noise != "none":
+        k = NOISE_ORDER.index(noise) if noise in NOISE_ORDER else len(NOISE_ORDER)
+        sigma = float(row.get("cfg.noise.sigma", math.nan))
+        level = "" if math.isnan(sigma) else f" (σ = {sig(sigma)} rad)"
+        return Scenario((3, k, noise + row["object"]), "noise_sigma_0.1", f"circle + noise {noise}{level}{suffix}")
+    return None
+
+
+def controller_order(name: str) -> tuple[int, str]:
+    """Sort key: smc, pd, then the others alphabetically."""
+    return ({"smc": 0, "pd": 1}.get(name, 2), name)
+
+
+def variant_label(row: pd.Series, swept: list[str]) -> str:
+    """``"eps=0.01, ..."`` from the swept config keys of a run ("" when nothing is swept)."""
+    parts = []
+    for col in swept:
+        value = row[col]
+        text = sig(value) if isinstance(value, float) else str(value)
+        parts.append(f"{col.split('.')[-1]}={text}")
+    return ", ".join(parts)
+
+
+def drop_text(cell: pd.DataFrame) -> str:
+    """What the failed runs of a cell did, e.g. ``"dropped at t = 0.007 s"``."""
+    failed = cell[cell["status"] != "ok"]
+    times = sorted(float(t) for t in failed["fail_time"] if not math.isnan(float(t)))
+    dropped = bool(failed["lost_contact"].all())
+    what = "dropped" if dropped else "failed"
+    if len(times) == 0:
+        when = ""
+    elif len(times) == 1:
+        when = f" at t = {sig(times[0], 5)} s"
+    else:
+        when = f" at t = {sig(times[0], 5)} … {sig(times[-1], 5)} s"
+    if len(failed) < len(cell):
+        return f"{what} in {len(failed)}/{len(cell)} runs{when}"
+    return f"{what}{when}"
+
+
+@dataclass
+class Cell:
+    """The runs of one scenario x controller (x variant) cell of Table 2."""
+
+    scenario: Scenario
+    controller: str
+    variant: str
+    runs: pd.DataFrame
+
+    @property
+    def n(self) -> int:
+        return len(self.runs)
+
+    @property
+    def missing(self) -> bool:
+        """A cell of the paper grid that no run filled."""
+        return len(self.runs) == 0
+
+    @property
+    def ok(self) -> bool:
+        return not self.missing and bool((self.runs["status"] == "ok").all())
+
+    @property
+    def ise(self) -> np.ndarray:
+        """Mean ISE over the cell's runs, per joint [rad^2 s], shape (6,)."""
+        return self.runs[ISE_COLS].astype(float).mean().to_numpy()
+
+
+def table2_cells(res: Results) -> list[Cell]:
+    """Group the runs of the Table 2 scenarios into cells, in the paper's order."""
+    runs = res.runs
+    groups: dict[tuple, list[int]] = {}
+    keys: dict[tuple, tuple[Scenario, str, str]] = {}
+    for i, row in runs.iterrows():
+        sc = scenario_of(row)
+        if sc is None:
+            continue
+        variant = variant_label(row, res.swept_in(row))
+        key = (sc.order, controller_order(row["controller"]), variant)
+        groups.setdefault(key, []).append(i)
+        keys[key] = (sc, row["controller"], variant)
+    cells = {k: Cell(*keys[k], runs.loc[groups[k]]) for k in groups}
+    if is_table2_study(res):
+        # Cells of the paper grid that were not run: shown as "missing", never left out.
+        for path, dist, noise in [*GRID, GRID_NOISE]:
+            probe = {"payload": "nominal", "uncertainty": "none", "object": "default"}
+            probe.update(path=path, disturbance=dist, noise=noise)
+            same = runs[
+                (runs["noise"] == noise)
+                & (runs["path"] == path)
+                & (runs["disturbance"] == dist)
+                & (runs["object"] == "default")
+            ]
+            probe["cfg.noise.sigma"] = same["cfg.noise.sigma"].iloc[0] if len(same) else math.nan
+            sc = scenario_of(pd.Series(probe))
+            for ctrl in PAPER_CONTROLLERS:
+                if not any(c.scenario == sc and c.controller == ctrl and not c.variant for c in cells.values()):
+                    key = (sc.order, controller_order(ctrl), "")
+                    cells[key] = Cell(sc, ctrl, "", runs.iloc[0:0])
+    return [cells[k] for k in sorted(cells)]
+
+
+def is_table2_study(res: Results) -> bool:
+    """True if the folder looks like a Table 2 study: named so, or runs of two or more grid scenarios."""
+    if "table2" in res.root.resolve().name.lower():
+        return True
+    grid = {*GRID, GRID_NOISE}
+    seen = {
+        (r["path"], r["disturbance"], r["noise"])
+        for _, r in res.runs.iterrows()
+        if r["payload"] == "nominal" and r["uncertainty"] == "none" and r["controller"] in PAPER_CONTROLLERS
+    }
+    return len(seen & grid) >= 2
+
+
+def missing_cells(res: Results) -> list[str]:
+    """Cells of the paper grid (4 scenarios x SMC, PD; noise at encoder level) with no run.
+
+    Empty unless :func:`is_table2_study`: a chattering sweep is not missing the square.
+    """
+    if not is_table2_study(res):
+        return []
+    have = set()
+    for _, row in res.runs.iterrows():
+        if row["payload"] == "nominal" and row["uncertainty"] == "none" and row["object"] == "default":
+            have.add((row["path"], row["disturbance"], row["noise"], row["controller"]))
+    out = []
+    for path, dist, noise in [*GRID, GRID_NOISE]:
+        for ctrl in PAPER_CONTROLLERS:
+            if (path, dist, noise, ctrl) not in have:
+                out.append(f"path={path}, disturbance={dist}, noise={noise}, controller={ctrl}")
+    return out
+
+
+def _paper_values(paper: pd.DataFrame, paper_row: str, controller: str) -> list[str]:
+    label = PAPER_CONTROLLERS.get(controller)
+    hit = paper[(paper["scenario"] == paper_row) & (paper["controller"] == label)]
+    if label is None or hit.empty:
+        return [GAP] * 6
+    return [v if v.strip() else GAP for v in hit.iloc[0][[f"theta{j}" for j in JOINTS]]]
+
+
+def table2(cells: list[Cell]) -> tuple[Table, pd.DataFrame]:
+    """Table 2 rebuilt: our ISE x 1e-3 beside the paper's values as printed.
+
+    Returns
+    -------
+    table : Table
+    numbers : pandas.DataFrame
+        One row per cell: scenario, controller, variant, n, status text and the mean
+        ``ise11 ... ise23`` in rad^2 s (not scaled), for ``table2.csv``.
+    """
+    paper = paper_table2()
+    header = ["Scenario", "Controller", "n"] + [f"{t} ours" for t in THETA] + [f"{t} paper" for t in THETA]
+    table = Table(header)
+    numbers = []
+    for cell in cells:
+        name = cell.controller + (f" ({cell.variant})" if cell.variant else "")
+        if cell.missing:
+            state = "missing (not run)"
+            ours = [state] + [SPAN] * 5
+        elif cell.ok:
+            ours = [sig(1e3 * v) for v in cell.ise]
+            state = "ok"
+        else:
+            state = drop_text(cell.runs)
+            ours = [state] + [SPAN] * 5
+        paper_vals = _paper_values(paper, cell.scenario.paper_row, cell.controller) if not cell.variant else [GAP] * 6
+        table.rows.append([cell.scenario.label, name, str(cell.n), *ours, *paper_vals])
+        rec = {
+            "scenario": cell.scenario.label,
+            "paper_row": cell.scenario.paper_row,
+            "controller": cell.controller,
+            "variant": cell.variant,
+            "n": cell.n,
+            "status": state,
+        }
+        rec.update({c: (v if cell.ok else math.nan) for c, v in zip(ISE_COLS, cell.ise, strict=True)})
+        numbers.append(rec)
+    return table, pd.DataFrame(numbers)
+
+
+@dataclass
+class Comparison:
+    """SMC against PD in one scenario: ratios per joint, ours and the paper's."""
+
+    scenario: Scenario
+    smc: Cell | None
+    pd: Cell | None
+    ours: np.ndarray  # SMC/PD ISE ratio per joint, NaN where not available
+    paper: np.ndarray
+
+    @property
+    def wins(self) -> int | None:
+        """Joints where our SMC has the lower ISE (None if no comparison)."""
+        if np.isnan(self.ours).all():
+            return None
+        return int((self.ours < 1).sum())
+
+    @property
+    def paper_wins(self) -> tuple[int, int]:
+        """(joints where the paper's SMC is lower, joints the paper gives both values for)."""
+        ok = ~np.isnan(self.paper)
+        return int((self.paper[ok] < 1).sum()), int(ok.sum())
+
+
+def _paper_float(paper: pd.DataFrame, row: str, ctrl: str) -> np.ndarray:
+    vals = _paper_values(paper, row, ctrl)
+    return np.array([math.nan if v == GAP else float(v) for v in vals])
+
+
+def comparisons(cells: list[Cell]) -> list[Comparison]:
+    """One comparison per scenario holding an SMC (sign) cell or a PD cell, no variants."""
+    paper = paper_table2()
+    by_scenario: dict[Scenario, dict[str, Cell]] = {}
+    for cell in cells:
+        if cell.variant or cell.controller not in PAPER_CONTROLLERS or cell.missing:
+            continue
+        by_scenario.setdefault(cell.scenario, {})[cell.controller] = cell
+    out = []
+    for sc in sorted(by_scenario, key=lambda s: s.order):
+        smc, pd_ = by_scenario[sc].get("smc"), by_scenario[sc].get("pd")
+        if smc is not None and pd_ is not None and smc.ok and pd_.ok:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ours = smc.ise / pd_.ise
+        else:
+            ours = np.full(6, math.nan)
+        ps, pp = _paper_float(paper, sc.paper_row, "smc"), _paper_float(paper, sc.paper_row, "pd")
+        out.append(Comparison(sc, smc, pd_, ours, ps / pp))
+    return out
+
+
+def verdict(c: Comparison) -> str:
+    """One line: does SMC beat PD here, as the paper claims?"""
+    pw, pn = c.paper_wins
+    paper = f"the paper's own values: SMC lower on {pw} of {pn} joints" + (" (one gap)" if pn == 5 else "")
+    if c.smc is None or c.pd is None:
+        have = "SMC" if c.smc is not None else "PD"
+        return f"{c.scenario.label}: only {have} was run, no comparison ({paper})."
+    if not (c.smc.ok and c.pd.ok):
+        parts = [f"{name} {drop_text(cell.runs)}" for name, cell in (("SMC", c.smc), ("PD", c.pd)) if not cell.ok]
+        return f"{c.scenario.label}: {' and '.join(parts)}; no ISE comparison ({paper})."
+    w = c.wins
+    claim = "SMC beats PD" if w == 6 else ("SMC beats PD on most joints" if w >= 4 else "SMC does not beat PD")
+    return f"{c.scenario.label}: {claim}, lower ISE on {w} of 6 joints ({paper})."
+
+
+def ratio_table(comps: list[Comparison]) -> Table:
+    """SMC/PD ISE ratio per joint, ours and the paper's (< 1: SMC better)."""
+    header = ["Scenario"] + [f"{t} ours" for t in THETA] + [f"{t} paper" for t in THETA]
+    table = Table(header)
+    for c in comps:
+        ours = [sig(v) for v in c.ours]
+        table.rows.append([c.scenario.label, *ours, *[sig(v) for v in c.paper]])
+    return table
+
+
+def run_label(res: Results, row: pd.Series) -> str:
+    """A short label of a run: path, controller, other choices unless none/nominal/default, swept keys, seed."""
+    runs = res.runs
+    parts = [str(row["path"]), str(row["controller"])]
+    for c in CHOICES[2:]:
+        if row[c] not in PLAIN:
+            parts.append(f"{c}={row[c]}")
+    v = variant_label(row, res.swept_in(row))
+    if v:
+        parts.append(v)
+    if runs["seed"].nunique() > 1:
+        parts.append(f"seed {row['seed']}")
+    return " · ".join(parts)
+
+
+def metrics_table(res: Results) -> Table:
+    """Every other metric, one row per run (MODEL §8)."""
+    header = [
+        "Run",
+        "Status",
+        "EE max [mm]",
+        "EE RMS arm 1 / 2 [mm]",
+        "Object RMS / max [mm]",
+        "Squeeze RMS / max [N]",
+        "Squeeze after dist. RMS / max [N]",
+        "Chattering [N·m/s]",
+        "Effort [N²·m²·s]",
+        "μ_req max",
+        "Lost contact",
+    ]
+    table = Table(header)
+    for _, r in ordered_runs(res).iterrows():
+        status = "ok" if r["status"] == "ok" else f"failed: {r['reason']}"
+        table.rows.append(
+            [
+                run_label(res, r),
+                status,
+                sig(r["ee_max_mm"]),
+                f"{sig(r['ee1_rms_mm'])} / {sig(r['ee2_rms_mm'])}",
+                f"{sig(r['obj_rms_mm'])} / {sig(r['obj_max_mm'])}",
+                f"{sig(r['squeeze_rms_N'])} / {sig(r['squeeze_max_N'])}",
+                f"{sig(r['squeeze_rms_after_N'])} / {sig(r['squeeze_max_after_N'])}",
+                sig(r["chattering"]),
+                sig(r["effort"]),
+                sig(r["mu_req_max"]),
+                "yes" if bool(r["lost_contact"]) else "no",
+            ]
+        )
+    return table
+
+
+def ordered_runs(res: Results) -> pd.DataFrame:
+    """The runs, Table 2 scenarios first in the paper's order, then the rest by folder."""
+    runs = res.runs.copy()
+
+    def key(row: pd.Series) -> tuple:
+        sc = scenario_of(row)
+        first = sc.order if sc is not None else (9, 0, "")
+        return (first, controller_order(row["controller"]), row["run_dir"])
+
+    runs["_key"] = [key(r) for _, r in runs.iterrows()]
+    return runs.sort_values("_key", kind="stable").drop(columns="_key")

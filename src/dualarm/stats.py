@@ -1,0 +1,231 @@
+"""Statistics of a Monte Carlo study: spreads, confidence intervals, paired comparisons.
+
+Input is a metrics table with one row per run (as :func:`dualarm.batch.read_batched`
+or :func:`dualarm.batch.merge_results` return): the grouping columns (``controller``,
+``scenario``), ``seed``, ``status`` and the metric columns of :mod:`dualarm.metrics`.
+
+- :func:`summarize`: per group and metric, the number of runs, the mean, the sample
+  standard deviation (``ddof = 1``) and the two-sided Student-t confidence interval of
+  the mean, ``mean +- t_{1-alpha/2, n-1} s / sqrt(n)``.
+- :func:`paired`: controller A against controller B over common seeds (common random
+  numbers: both saw the same noise). Per metric, the fraction of seeds where A's value
+  is lower (every default metric is an error: lower is better), and the Student-t
+  interval of the mean paired difference ``A - B``.
+
+Only runs with ``status == "ok"`` enter the statistics: a failed run's ISE covers a
+partial interval and is not comparable. Failed runs are counted (``n_failed``), never
+hidden; a seed with a failed run in either controller drops out of the pairing.
+
+Units follow the metrics: ISE in rad^2 s, forces in N.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import stats as sps
+
+JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+ISE = [f"ise{ij}" for ij in JOINTS]
+#: ISE of every joint, their sum, and the squeeze-force errors (MODEL §8).
+DEFAULT_METRICS: list[str] = [
+    *ISE,
+    "ise_sum",
+    "squeeze_rms_N",
+    "squeeze_max_N",
+    "squeeze_rms_after_N",
+    "f1_rms_N",
+    "f2_rms_N",
+]
+
+
+def add_derived(df: pd.DataFrame) -> pd.DataFrame:
+    """Copy of ``df`` with ``ise_sum`` (sum of the six joint ISEs, rad^2 s) added."""
+    out = df.copy()
+    if all(c in out.columns for c in ISE):
+        out["ise_sum"] = out[ISE].sum(axis=1, skipna=False)
+    return out
+
+
+def mean_ci(x: Sequence[float] | np.ndarray, confidence: float = 0.95) -> tuple[float, float, float, float]:
+    """Mean, sample standard deviation and Student-t confidence interval of the mean.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Samples; NaNs are dropped.
+    confidence : float
+        Two-sided coverage, e.g. 0.95.
+
+    Returns
+    -------
+    mean, std, low, high : float
+        ``std`` uses ``ddof = 1``. With fewer than two samples std and the interval are
+        NaN; with zero spread the interval is the mean itself.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    a = np.asarray(x, dtype=float)
+    a = a[~np.isnan(a)]
+    n = a.size
+    if n == 0:
+        return (np.nan, np.nan, np.nan, np.nan)
+    mean = float(a.mean())
+    if n < 2:
+        return (mean, np.nan, np.nan, np.nan)
+    std = float(a.std(ddof=1))
+    half = float(sps.t.ppf(0.5 + confidence / 2.0, n - 1)) * std / np.sqrt(n)
+    return (mean, std, mean - half, mean + half)
+
+
+def _ok(df: pd.DataFrame) -> pd.Series:
+    return df["status"] == "ok" if "status" in df.columns else pd.Series(True, index=df.index)
+
+
+def _metrics(df: pd.DataFrame, metrics: Sequence[str] | None) -> list[str]:
+    if metrics is None:
+        return [m for m in DEFAULT_METRICS if m in df.columns]
+    missing = [m for m in metrics if m not in df.columns]
+    if missing:
+        raise KeyError(f"no metric column {missing[0]!r}; have: {', '.join(map(str, df.columns))}")
+    return list(metrics)
+
+
+def summarize(
+    df: pd.DataFrame,
+    metrics: Sequence[str] | None = None,
+    by: Sequence[str] = ("controller", "scenario"),
+    confidence: float = 0.95,
+) -> pd.DataFrame:
+    """Mean, standard deviation and confidence interval of each metric per group.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        One row per run.
+    metrics : sequence of str, optional
+        Metric columns (default :data:`DEFAULT_METRICS` that are present; ``ise_sum``
+        is derived).
+    by : sequence of str
+        Grouping columns.
+    confidence : float
+        Two-sided coverage of the interval.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Long format: the ``by`` columns, ``metric``, ``n`` (ok runs with a value),
+        ``n_failed`` (runs not ok), ``mean``, ``std``, ``ci_low``, ``ci_high``.
+    """
+    df = add_derived(df)
+    names = _metrics(df, metrics)
+    ok = _ok(df)
+    rows = []
+    for key, group in df.groupby(list(by), sort=True, dropna=False):
+        key = key if isinstance(key, tuple) else (key,)
+        g_ok = group[ok.loc[group.index]]
+        n_failed = int(len(group) - len(g_ok))
+        for m in names:
+            values = pd.to_numeric(g_ok[m], errors="coerce").to_numpy(dtype=float)
+            mean, std, lo, hi = mean_ci(values, confidence)
+            rows.append(
+                {
+                    **dict(zip(by, key, strict=True)),
+                    "metric": m,
+                    "n": int(np.count_nonzero(~np.isnan(values))),
+                    "n_failed": n_failed,
+                    "mean": mean,
+                    "std": std,
+                    "ci_low": lo,
+                    "ci_high": hi,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def paired(
+    df: pd.DataFrame,
+    a: str = "smc",
+    b: str = "pd",
+    metrics: Sequence[str] | None = None,
+    by: Sequence[str] = ("scenario",),
+    controller_col: str = "controller",
+    on: str = "seed",
+    confidence: float = 0.95,
+) -> pd.DataFrame:
+    """Paired comparison of controller ``a`` against ``b`` over common seeds.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        One row per run; at most one row per (``by``, controller, seed).
+    a, b : str
+        Controller labels (values of ``controller_col``).
+    metrics : sequence of str, optional
+        Metric columns, lower is better (default :data:`DEFAULT_METRICS`).
+    by : sequence of str
+        Columns that define a comparison (e.g. the scenario).
+    controller_col, on : str
+        Column of the controller label and of the pairing key (the seed).
+    confidence : float
+        Two-sided coverage of the interval of the mean difference.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The ``by`` columns, ``metric``, ``n_pairs`` (seeds where both ran ok and have a
+        value), ``win_frac`` (fraction of those seeds with ``a < b``), ``tie_frac``
+        (``a == b``), ``mean_a``, ``mean_b``, ``mean_diff`` (mean of ``a - b``),
+        ``ci_low``, ``ci_high`` (interval of the mean difference) and ``ratio``
+        (``mean_a / mean_b``).
+
+    Raises
+    ------
+    ValueError
+        If a (group, controller, seed) appears twice: merge the folders with
+        :func:`dualarm.batch.merge_results` first, which counts every run once.
+    """
+    df = add_derived(df)
+    names = _metrics(df, metrics)
+    keys = [*by, controller_col, on]
+    sub = df[df[controller_col].isin([a, b])]
+    dup = sub.duplicated(subset=keys, keep=False)
+    if dup.any():
+        first = sub[dup].iloc[0]
+        raise ValueError(
+            f"run {dict(first[keys])} appears {int(dup.sum())} times; deduplicate with dualarm.batch.merge_results"
+        )
+    sub = sub[_ok(sub)]
+    rows = []
+    for key, group in sub.groupby(list(by), sort=True, dropna=False):
+        key = key if isinstance(key, tuple) else (key,)
+        ga = group[group[controller_col] == a].set_index(on)
+        gb = group[group[controller_col] == b].set_index(on)
+        common = ga.index.intersection(gb.index)
+        for m in names:
+            va = pd.to_numeric(ga.loc[common, m], errors="coerce").to_numpy(dtype=float)
+            vb = pd.to_numeric(gb.loc[common, m], errors="coerce").to_numpy(dtype=float)
+            keep = ~(np.isnan(va) | np.isnan(vb))
+            va, vb = va[keep], vb[keep]
+            d = va - vb
+            mean, _, lo, hi = mean_ci(d, confidence)
+            n = int(d.size)
+            mb = float(vb.mean()) if n else np.nan
+            rows.append(
+                {
+                    **dict(zip(by, key, strict=True)),
+                    "metric": m,
+                    "n_pairs": n,
+                    "win_frac": float(np.mean(d < 0)) if n else np.nan,
+                    "tie_frac": float(np.mean(d == 0)) if n else np.nan,
+                    "mean_a": float(va.mean()) if n else np.nan,
+                    "mean_b": mb,
+                    "mean_diff": mean,
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "ratio": float(va.mean()) / mb if n and mb != 0 else np.nan,
+                }
+            )
+    return pd.DataFrame(rows)

@@ -1,0 +1,366 @@
+"""The report step: Table 2 rebuilt from written runs, the paper's values, figures, errors.
+
+A small fixture sweep is simulated once (0.5 s runs) and written with
+:func:`dualarm.io.write_run`; the report must then rebuild everything from those files.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import shutil
+import struct
+from importlib import resources
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pandas as pd
+import pytest
+
+import dualarm
+from dualarm import Config, simulate
+from dualarm.io import read_meta, read_metrics, read_timeseries, write_run
+from dualarm.metrics import JOINTS, ise
+from dualarm.report import build_report, main
+from dualarm.report.summary import shifted_copies
+from dualarm.report.tables import paper_table2, sig
+
+DURATION = 0.5  # [s] long enough for transients, a payload step and a drop at the paper's noise
+STEP_TIME = 0.25  # [s] payload step inside the short run
+
+CONTROLLERS = {
+    "smc": dict(kind="smc", name="smc", switching="sign"),
+    "pd": dict(kind="pd", name="pd"),
+    "smc_sat": dict(kind="smc", name="smc_sat", switching="sat"),
+}
+NOISES = {
+    "none": dict(name="none"),
+    "encoder": dict(name="encoder", sigma=1e-4, velocity="filtered_difference"),
+    "gaussian_paper": dict(name="gaussian_paper", sigma=0.07, velocity="filtered_difference"),
+}
+
+
+def make_run(root: Path, path="circle", controller="smc", disturbance="none", noise="none", seed=0, **ctrl) -> Path:
+    """Simulate one short run and write it into a runner-style folder below ``root``."""
+    c = {**CONTROLLERS[controller], **ctrl}
+    dist = (
+        dict(name="payload_step", payload_step_weight=1.0, payload_step_time=STEP_TIME)
+        if disturbance == "payload_step"
+        else dict(name="none")
+    )
+    cfg = Config().replace(
+        path=dict(name=path, kind=path),
+        controller=c,
+        disturbance=dist,
+        noise=NOISES[noise],
+        sim=dict(duration=DURATION, seed=seed),
+    )
+    name = (
+        f"path={path},controller={controller},disturbance={disturbance},noise={noise},payload=nominal,"
+        f"uncertainty=none,object=default,seed={seed}"
+    ) + "".join(f",controller.{k}={v}" for k, v in ctrl.items())
+    run_dir = root / name
+    write_run(run_dir, simulate(cfg), run_id=name, extra_meta={"command": f"test {name}"})
+    return run_dir
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory) -> Path:
+    """A small paper-grid sweep: 4 scenarios x SMC, PD; 2 seeds under encoder noise; one dropped run; an eps sweep."""
+    root = tmp_path_factory.mktemp("results") / "paper_table2"
+    for ctrl in ("smc", "pd"):
+        make_run(root, "circle", ctrl)
+        make_run(root, "square", ctrl)
+        make_run(root, "circle", ctrl, disturbance="payload_step")
+        for seed in (0, 1):
+            make_run(root, "circle", ctrl, noise="encoder", seed=seed)
+    make_run(root, "circle", "pd", noise="gaussian_paper")  # PD drops the object within ~10 ms
+    for eps in (0.02, 0.05, 0.2):
+        make_run(root, "circle", "smc_sat", eps=eps)
+    build_report(root)
+    return root
+
+
+def md_tables(text: str) -> list[list[list[str]]]:
+    """Every Markdown table of a document, as rows of cells (header first, separator dropped)."""
+    tables, current = [], []
+    for line in text.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
+            if not all(set(c) <= {"-"} for c in line.strip().strip("|").split("|")):
+                current.append(cells)
+        elif current:
+            tables.append(current)
+            current = []
+    if current:
+        tables.append(current)
+    return tables
+
+
+def table2_of(report: Path) -> list[dict[str, str]]:
+    rows = md_tables(report.read_text(encoding="utf-8"))
+    t2 = next(t for t in rows if t[0][:3] == ["Scenario", "Controller", "n"])
+    return [dict(zip(t2[0], r, strict=True)) for r in t2[1:]]
+
+
+def test_table2_rows_and_columns(sweep):
+    rows = table2_of(sweep / "report.md")
+    header = list(rows[0])
+    thetas = [f"θ{j}" for j in JOINTS]
+    assert header == ["Scenario", "Controller", "n"] + [f"{t} ours" for t in thetas] + [f"{t} paper" for t in thetas]
+    got = [(r["Scenario"], r["Controller"], r["n"]) for r in rows]
+    expected = [
+        ("circle, nominal", "smc", "1"),
+        ("circle, nominal", "pd", "1"),
+        ("circle, nominal", "smc_sat (eps=0.02)", "1"),
+        ("circle, nominal", "smc_sat (eps=0.05)", "1"),
+        ("circle, nominal", "smc_sat (eps=0.2)", "1"),
+        ("square, nominal", "smc", "1"),
+        ("square, nominal", "pd", "1"),
+        ("circle + payload step (1 N)", "smc", "1"),
+        ("circle + payload step (1 N)", "pd", "1"),
+        ("circle + noise encoder (σ = 0.0001 rad)", "smc", "2"),
+        ("circle + noise encoder (σ = 0.0001 rad)", "pd", "2"),
+        ("circle + noise gaussian_paper (σ = 0.07 rad)", "pd", "1"),
+    ]
+    assert got == expected
+    # Every paper-grid cell was run: nothing is reported missing.
+    assert "missing from the paper grid" not in (sweep / "report.md").read_text(encoding="utf-8")
+
+
+def _recomputed(sweep: Path, run_dirs: list[str]) -> np.ndarray:
+    """Mean ISE per joint over runs, recomputed from their time series alone [rad^2 s]."""
+    vals = []
+    for d in run_dirs:
+        df, _ = read_timeseries(sweep / d)
+        t = df["t"].to_numpy()
+        vals.append([ise(t, df[f"e{j}"].to_numpy()) for j in JOINTS])
+    return np.mean(vals, axis=0)
+
+
+def test_ise_equals_recomputed_from_timeseries(sweep):
+    metrics, _ = read_metrics(sweep)
+    metrics["eps"] = [
+        read_meta(sweep / d / "metrics.parquet")["config"]["controller"]["eps"] for d in metrics["run_dir"]
+    ]
+    numbers = pd.read_csv(sweep / "table2.csv", keep_default_na=False, na_values=[""])
+    md = {(r["Scenario"], r["Controller"]): r for r in table2_of(sweep / "report.md")}
+    checked = 0
+    for _, row in numbers[numbers["status"] == "ok"].iterrows():
+        label, variant = row["scenario"], row["variant"] if isinstance(row["variant"], str) else ""
+        sel = metrics[
+            (metrics["controller"] == row["controller"])
+            & (metrics["path"] == ("square" if label.startswith("square") else "circle"))
+            & (metrics["disturbance"] == ("payload_step" if "payload" in label else "none"))
+            & (metrics["noise"] == ("encoder" if "encoder" in label else "none"))
+        ]
+        if variant:
+            sel = sel[np.isclose(sel["eps"], float(variant.split("=")[1]), rtol=1e-9)]
+        assert len(sel) == row["n"] and (sel["status"] == "ok").all()
+        expect = _recomputed(sweep, list(sel["run_dir"]))
+        got = row[[f"ise{j}" for j in JOINTS]].to_numpy(dtype=float)
+        # Same trapezoid sums over the same stored float64 samples: only the order of the
+        # mean's additions can differ, a few ulp.
+        np.testing.assert_allclose(got, expect, rtol=1e-12, atol=0)
+        name = row["controller"] + (f" ({variant})" if variant else "")
+        shown = np.array([float(md[(label, name)][f"θ{j} ours"]) for j in JOINTS])
+        # The Markdown shows 3 significant digits: half a unit in the 3rd digit is at most 0.5 %.
+        np.testing.assert_allclose(shown, 1e3 * expect, rtol=5e-3)
+        checked += 1
+    assert checked == 11  # every ok cell of the fixture (12 cells, one dropped)
+
+
+def test_paper_values_shown_unchanged(sweep):
+    text = resources.files("dualarm").joinpath("data", "paper_table2.csv").read_text(encoding="utf-8")
+    body = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    printed = {(r["scenario"], r["controller"]): r for r in csv.DictReader(body)}
+    assert len(printed) == 8
+    assert printed[("square", "PD")]["theta22"] == ""  # the paper's gap is kept in the data file
+    to_paper = {
+        "circle, nominal": "circle",
+        "square, nominal": "square",
+        "circle + payload step (1 N)": "mass_disturbance_1N",
+    }
+    seen = 0
+    for r in table2_of(sweep / "report.md"):
+        ctrl = {"smc": "SMC", "pd": "PD"}.get(r["Controller"])
+        key = to_paper.get(r["Scenario"], "noise_sigma_0.1" if "noise" in r["Scenario"] else None)
+        if ctrl is None:
+            assert all(r[f"θ{j} paper"] == "—" for j in JOINTS)  # smc_sat has no paper row
+            continue
+        for j in JOINTS:
+            want = printed[(key, ctrl)][f"theta{j}"] or "—"
+            assert r[f"θ{j} paper"] == want, (key, ctrl, j)
+        seen += 1
+    assert seen == 9  # 4 scenarios x SMC, PD, plus PD at the paper noise level
+
+
+def test_ratio_and_verdict_follow_the_numbers(sweep):
+    text = (sweep / "report.md").read_text(encoding="utf-8")
+    ratios = next(t for t in md_tables(text) if t[0][0] == "Scenario" and t[0][1] == "θ11 ours")
+    rows = {r[0]: r for r in ratios[1:]}
+    numbers = pd.read_csv(sweep / "table2.csv")
+    smc = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "smc")].iloc[0]
+    pd_ = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "pd")].iloc[0]
+    ratio = np.array([smc[f"ise{j}"] / pd_[f"ise{j}"] for j in JOINTS])
+    shown = np.array([float(x) for x in rows["circle, nominal"][1:7]])
+    np.testing.assert_allclose(shown, ratio, rtol=5e-3)  # 3 significant digits shown
+    # Paper ratio of circle theta12: 0.053 / 0.0005 = 106, printed with 3 digits.
+    assert rows["circle, nominal"][8] == "106"
+    wins = int((ratio < 1).sum())
+    line = next(ln for ln in text.splitlines() if ln.startswith("- circle, nominal: "))
+    assert f"lower ISE on {wins} of 6 joints" in line
+    assert "the paper's own values: SMC lower on 4 of 6 joints" in line  # 1.6<21.18, 0.053>0.0005, 0.782>0.001, ...
+
+
+def test_failed_run_shown_as_dropped(sweep):
+    metrics, _ = read_metrics(sweep)
+    failed = metrics[metrics["status"] != "ok"]
+    assert list(failed["noise"]) == ["gaussian_paper"] and list(failed["controller"]) == ["pd"]
+    t_fail = float(failed["fail_time"].iloc[0])
+    assert 0 < t_fail < DURATION
+    row = next(r for r in table2_of(sweep / "report.md") if "gaussian_paper" in r["Scenario"])
+    assert row["θ11 ours"] == f"dropped at t = {sig(t_fail, 5)} s"
+    text = (sweep / "report.md").read_text(encoding="utf-8")
+    assert f"failed: {failed['run_dir'].iloc[0]}" in text
+    per_run = next(t for t in md_tables(text) if t[0][0] == "Run")
+    statuses = [r[1] for r in per_run[1:]]
+    assert sum(s.startswith("failed: object dropped") for s in statuses) == 1
+    assert len(per_run) - 1 == len(metrics)  # every run has a row, the failed one included
+    assert "lost the object" in text.split("## 1.")[0]  # the summary says so
+    html = (sweep / "report.html").read_text(encoding="utf-8")
+    assert f'<td colspan="6" class="dropped">dropped at t = {sig(t_fail, 5)} s</td>' in html
+
+
+def test_figures_are_valid_pngs(sweep):
+    figdir = sweep / "report_figures"
+    names = {p.stem for p in figdir.glob("*.png")}
+    expected = {
+        "paths_circle",
+        "paths_square",
+        "errors_circle",
+        "errors_square",
+        "forces_circle",
+        "forces_payload_step",
+        "noise_encoder",
+        "noise_gaussian_paper",
+        "sweep_controller_eps",
+    }
+    assert expected <= names
+    for png in figdir.glob("*.png"):
+        data = png.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n"
+        assert len(data) > 10_000  # a plot with axes and lines; an empty canvas is ~2-5 kB
+        width, height = struct.unpack(">II", data[16:24])  # IHDR
+        img = mpimg.imread(png)
+        assert img.shape[:2] == (height, width)
+        assert width >= 400 and height >= 300
+        assert img[..., :3].std() > 0.01  # not a blank image
+    md = (sweep / "report.md").read_text(encoding="utf-8")
+    html = (sweep / "report.html").read_text(encoding="utf-8")
+    links = re.findall(r"!\[[^\]]*\]\((report_figures/[^)]+\.png)\)", md)
+    assert len(links) == len(names) and all((sweep / link).exists() for link in links)
+    assert html.count("data:image/png;base64,") == len(links)  # self-contained: every figure embedded
+
+
+def test_provenance(sweep):
+    text = (sweep / "report.md").read_text(encoding="utf-8")
+    metrics, _ = read_metrics(sweep)
+    for _, r in metrics.iterrows():
+        assert f"test {r['run_dir']}" in text  # its command
+        assert str(r["config_hash"]) in text
+    assert f"dualarm {dualarm.__version__}" in text
+    assert re.search(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2} UTC", text)
+
+
+def test_missing_and_skipped_are_listed(sweep, tmp_path):
+    part = tmp_path / "paper_table2"
+    shutil.copytree(sweep, part)
+    removed = next(part.glob("path=square,controller=pd,*"))
+    shutil.rmtree(removed)
+    bad = part / "garbage"
+    bad.mkdir()
+    (bad / "metrics.parquet").write_bytes(b"not parquet at all")
+    interrupted = part / "interrupted"
+    interrupted.mkdir()
+    shutil.copy(next(part.glob("path=circle,controller=smc,disturbance=none,noise=none*")) / "timeseries.parquet",
+                interrupted / "timeseries.parquet")  # fmt: skip
+    broken = next(part.glob("path=square,controller=smc,*"))
+    (broken / "timeseries.parquet").write_bytes(b"truncated")  # its metrics stay readable
+    assert main([str(part)]) == 0
+    text = (part / "report.md").read_text(encoding="utf-8")
+    assert f"skipped the time series of {broken.name}" in text
+    assert not (part / "report_figures" / "paths_square.png").exists()  # nothing left to draw for the square
+    assert "missing from the paper grid: path=square, disturbance=none, noise=none, controller=pd" in text
+    row = next(
+        r for r in table2_of(part / "report.md") if r["Scenario"] == "square, nominal" and r["Controller"] == "pd"
+    )
+    assert row["n"] == "0" and row["θ11 ours"] == "missing (not run)"
+    assert row["θ11 paper"] == "2280" and row["θ22 paper"] == "—"  # the paper's values and gap still shown
+    assert "skipped" in text and "garbage" in text
+    assert "incomplete run" in text and "interrupted" in text
+
+
+def test_single_run_folder(tmp_path):
+    run = make_run(tmp_path, "circle", "smc", noise="encoder")
+    md = build_report(run)
+    assert md == run / "report.md" and (run / "report.html").exists()
+    rows = table2_of(md)
+    assert [(r["Scenario"], r["Controller"]) for r in rows] == [("circle + noise encoder (σ = 0.0001 rad)", "smc")]
+    assert (run / "report_figures" / "noise_encoder.png").exists()
+
+
+@pytest.mark.parametrize("kind", ["empty", "foreign", "absent"])
+def test_unusable_folder_is_a_clear_error(tmp_path, capsys, kind):
+    folder = tmp_path / "results"
+    if kind != "absent":
+        folder.mkdir()
+    if kind == "foreign":
+        pd.DataFrame({"a": [1, 2]}).to_parquet(folder / "metrics.parquet")
+        (folder / "notes.txt").write_text("hello")
+    code = main([str(folder)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert str(folder) in err
+    expect = {"empty": "no dualarm runs", "foreign": "not a dualarm file", "absent": "no such folder"}[kind]
+    assert expect in err
+
+
+def test_shifted_copy_detector():
+    found = {(c, b, a) for c, b, a, _, _ in shifted_copies(paper_table2())}
+    # Paper Table 2: SMC noise row = SMC mass row shifted left (0.0656, 0.86, 1.1, 0.0797, 1.2).
+    assert ("SMC", "noise_sigma_0.1", "mass_disturbance_1N") in found
+    cols = [f"theta{j}" for j in JOINTS]
+    rng = np.random.default_rng(0)
+    fake = pd.DataFrame(
+        [["a", "X", *[str(v) for v in rng.uniform(1, 2, 6)]], ["b", "X", *[str(v) for v in rng.uniform(3, 4, 6)]]],
+        columns=["scenario", "controller", *cols],
+    )
+    assert shifted_copies(fake) == []  # disjoint value ranges: no row can repeat the other
+    fake.loc[1, cols[:5]] = fake.loc[0, cols[1:]].to_numpy()
+    assert [(b, a) for _, b, a, _, _ in shifted_copies(fake)] == [("b", "a")]
+
+
+def test_sig_is_positional():
+    assert sig(3.2158e-4) == "0.000322"
+    assert sig(1937.96) == "1940"
+    assert sig(3.114e-10) == "3.11e-10"  # tiny ISE values in scientific notation
+    assert sig(math.nan) == "—"
+
+
+def test_hydra_callback_builds_the_report(sweep, tmp_path):
+    from omegaconf import OmegaConf
+
+    from dualarm.report.callback import ReportCallback
+
+    study = tmp_path / "study"
+    shutil.copytree(next(sweep.glob("path=circle,controller=smc,disturbance=none,noise=none*")), study / "run0")
+    ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(study)}}}))
+    assert (study / "report.md").exists() and (study / "report.html").exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(empty)}}}))  # warns only
+    assert not (empty / "report.md").exists()
