@@ -1,0 +1,1 @@
+# The paper's arms (Table 1), from dualarm.config.ArmConfig.

@@ -1,0 +1,3 @@
+# SMC with a boundary layer: K sat(s / eps).
+name: smc_sat
+switching: sat

@@ -1,0 +1,2 @@
+# No disturbance.
+name: none

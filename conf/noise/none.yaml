@@ -1,0 +1,2 @@
+# The ideal sensor: true joint angles and rates.
+name: none

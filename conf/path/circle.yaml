@@ -1,0 +1,2 @@
+# The nominal path: a horizontal circle (radius, centre and lap time from dualarm.config.PathConfig).
+name: circle

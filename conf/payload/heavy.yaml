@@ -1,0 +1,2 @@
+name: heavy
+mass: 2.0  # [kg]

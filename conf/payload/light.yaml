@@ -1,0 +1,2 @@
+name: light
+mass: 0.5  # [kg]

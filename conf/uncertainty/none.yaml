@@ -1,0 +1,2 @@
+# The controller's model is exact.
+name: none

@@ -1,0 +1,6 @@
+"""``python -m dualarm``: the same Hydra app as the ``dualarm`` command."""
+
+from dualarm.cli import main
+
+if __name__ == "__main__":
+    main()

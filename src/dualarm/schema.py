@@ -1,0 +1,116 @@
+"""Hydra structured-config schema: the dataclasses of :mod:`dualarm.config` in a ConfigStore.
+
+The primary config (``conf/config.yaml``) lists ``dualarm_schema`` first in its defaults,
+so every group option and every command-line override is merged into a typed node:
+
+- an unknown key (``payload.mas=2``) or a wrong type (``sim.dt=abc``) fails when the
+  config is composed, with OmegaConf's error naming the key;
+- an out-of-range value (``payload.mass=-1``, ``sim.dt=0``) fails in
+  :func:`to_app_config`: ``OmegaConf.to_object`` builds the frozen dataclasses, whose
+  ``__post_init__`` raises :class:`dualarm.config.ConfigError`.
+
+No default value is written here: the schema *is* the dataclasses. OmegaConf marks
+the nodes of a frozen dataclass read-only; :func:`schema_node` clears that flag so
+that Hydra can merge the YAML options and overrides into it (the dataclasses
+themselves stay frozen, and ``to_object`` still builds and validates them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import DictConfig, ListConfig, OmegaConf
+
+from dualarm.config import (
+    ArmConfig,
+    Config,
+    ControllerConfig,
+    DisturbanceConfig,
+    NoiseConfig,
+    ObjectConfig,
+    PathConfig,
+    PayloadConfig,
+    SimSettings,
+    UncertaintyConfig,
+)
+from dualarm.sinks import RerunConfig
+
+SCHEMA_NAME = "dualarm_schema"
+
+#: Config groups of :class:`dualarm.config.Config` (one folder each in ``conf/``).
+GROUPS = ("arm", "object", "payload", "path", "controller", "disturbance", "noise", "uncertainty", "sim")
+
+
+@dataclass
+class AppConfig:
+    """Everything the ``dualarm`` command composes: one option per group plus the run settings.
+
+    ``out_root``: folder under which results go (``<out_root>/<study>/<run name>/``);
+    ``study``: the study folder (``runs`` for ad-hoc runs); ``force``: re-run runs that
+    are already complete; ``timeseries``: also write ``timeseries.parquet``.
+    """
+
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    object: ObjectConfig = field(default_factory=ObjectConfig)
+    payload: PayloadConfig = field(default_factory=PayloadConfig)
+    path: PathConfig = field(default_factory=PathConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    sim: SimSettings = field(default_factory=SimSettings)
+    rerun: RerunConfig = field(default_factory=RerunConfig)
+    out_root: str = "results"
+    study: str = "runs"
+    force: bool = False
+    timeseries: bool = True
+
+    @property
+    def config(self) -> Config:
+        """The simulation part, as the :class:`dualarm.config.Config` that ``simulate`` takes."""
+        return Config(**{g: getattr(self, g) for g in GROUPS})
+
+
+def _writable(node: Any) -> None:
+    """Clear the read-only flag that OmegaConf sets on nodes of frozen dataclasses."""
+    node._set_flag("readonly", None)
+    if isinstance(node, DictConfig):
+        children = [node._get_node(k) for k in node.keys()]
+    elif isinstance(node, ListConfig):
+        children = [node._get_node(i) for i in range(len(node))]
+    else:
+        return
+    for child in children:
+        if isinstance(child, (DictConfig, ListConfig)):
+            _writable(child)
+
+
+def schema_node() -> DictConfig:
+    """The typed, writable OmegaConf node of :class:`AppConfig`."""
+    node = OmegaConf.structured(AppConfig)
+    _writable(node)
+    return node
+
+
+def register(cs: ConfigStore | None = None) -> None:
+    """Store the schema as ``dualarm_schema`` in Hydra's ConfigStore (idempotent)."""
+    (cs or ConfigStore.instance()).store(name=SCHEMA_NAME, node=schema_node())
+
+
+def to_app_config(cfg: DictConfig) -> AppConfig:
+    """Validate a composed config: build the frozen dataclasses.
+
+    Raises
+    ------
+    dualarm.config.ConfigError
+        An out-of-range value (from a dataclass ``__post_init__``), naming the key.
+    """
+    obj = OmegaConf.to_object(cfg)
+    if not isinstance(obj, AppConfig):  # composed without the schema (e.g. another primary config)
+        raise TypeError(f"expected a config built on {SCHEMA_NAME}, got {type(obj).__name__}")
+    return obj
+
+
+register()

@@ -1,0 +1,104 @@
+"""Every named study runs end to end as a tiny multirun, through the ``dualarm-study`` console script.
+
+Also: resume (a second invocation skips every complete run and rewrites nothing) and
+a failing run (the paper's noise drops the object) reported as failed, not hidden.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dualarm import io
+from dualarm.cli import EXPERIMENTS_DIR
+
+BIN = Path(sys.executable).parent
+STUDIES = sorted(p.stem for p in EXPERIMENTS_DIR.glob("*.yaml"))
+ISSUE_STUDIES = ("chattering", "paper_table2", "robustness")  # run end to end; others are planned only
+# 0.05 s = 50 control steps: every code path runs; PD under the paper's noise drops the
+# object after ~7 ms (MODEL §6: "within tens of milliseconds"), well inside it.
+TINY = "sim.duration=0.05"
+
+
+def study(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    cmd = [str(BIN / "dualarm-study"), *args, "--no-report"]
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+
+
+def expected_runs(name: str) -> int:
+    """Size of the study: the product of each block's comma lists, summed over blocks."""
+    sweeps = yaml.safe_load((EXPERIMENTS_DIR / f"{name}.yaml").read_text())["sweeps"]
+    return sum(math.prod(len(tok.split("=", 1)[1].split(",")) for tok in block.split()) for block in sweeps.values())
+
+
+def test_the_issue_studies_exist():
+    assert {"paper_table2", "robustness", "chattering"} <= set(STUDIES)
+    assert expected_runs("paper_table2") == 10  # 2 paths x 2 controllers + 3 scenarios x 2 controllers
+    assert expected_runs("robustness") == 12  # 3 payloads x 2 uncertainties x 2 controllers
+
+
+@pytest.fixture(scope="module")
+def paper_table2(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    proc = study("paper_table2", "--out", str(out), TINY, cwd=out)
+    return out, proc
+
+
+@pytest.mark.parametrize("name", [s for s in STUDIES if s not in ISSUE_STUDIES])
+def test_other_studies_compose_and_validate(tmp_path, name):
+    """Studies added by other issues (e.g. 400-run Monte Carlo): every job composes and validates."""
+    proc = study(name, "--out", str(tmp_path), "--dry-run", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert f"study {name}: " in proc.stdout and not (tmp_path / name).exists()
+
+
+@pytest.mark.parametrize("name", ["chattering", "robustness"])
+def test_study_runs_end_to_end(tmp_path, name):
+    jobs = ["--jobs", "2"] if name == "robustness" else []  # one study through the joblib launcher
+    proc = study(name, "--out", str(tmp_path), TINY, *jobs, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    n = expected_runs(name)
+    metrics, problems = io.read_metrics(tmp_path / name)
+    assert problems == [] and len(metrics) == n
+    assert metrics["run_dir"].nunique() == n  # every run in its own folder
+    assert f"{n} jobs in" in proc.stdout and f"{n} done" in proc.stdout
+    assert set(metrics["status"]) == {"ok"}
+
+
+def test_paper_table2_reports_the_dropped_object(paper_table2):
+    out, proc = paper_table2
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    metrics, problems = io.read_metrics(out / "paper_table2")
+    assert problems == [] and len(metrics) == 10
+    failed = metrics[metrics["status"] == "failed"]
+    assert len(failed) >= 1 and set(failed["noise"]) == {"gaussian_paper"}
+    assert all("dropped" in r for r in failed["reason"])
+    assert f"{len(failed)} failed" in proc.stdout
+    summary_failed = [ln for ln in proc.stdout.splitlines() if ln.startswith("  failed: ")]
+    assert len(summary_failed) == len(failed) and all("noise=gaussian_paper" in ln for ln in summary_failed)
+    # A dropped run keeps its partial time series: fewer rows than the 51 of a full run.
+    for run in failed["run_dir"]:
+        assert len(io.read_timeseries(out / "paper_table2" / run)[0]) < 51
+
+
+def test_paper_table2_resume_skips_and_rewrites_nothing(paper_table2):
+    out, _ = paper_table2
+    files = sorted((out / "paper_table2").rglob("*.parquet"))
+    before = {p: p.stat().st_mtime_ns for p in files}
+    proc = study("paper_table2", "--out", str(out), TINY, cwd=out)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "0 done (0 ok, 0 failed), 10 skipped" in proc.stdout
+    assert {p: p.stat().st_mtime_ns for p in sorted((out / "paper_table2").rglob("*.parquet"))} == before
+
+
+def test_unknown_study_is_one_line(tmp_path):
+    proc = study("no_such_study", "--out", str(tmp_path), cwd=tmp_path)
+    out = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
+    assert proc.returncode != 0 and len(out) == 1 and "paper_table2" in out[0]

@@ -1,0 +1,88 @@
+"""The wheel ships ``conf/`` and its console script works from outside the checkout.
+
+Builds a wheel from a copy of the source tree (``pip wheel --no-deps --no-build-isolation``),
+installs it with ``--no-deps --target`` (the dependencies come from this venv), and
+runs the installed ``dualarm`` from a folder outside the repository.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dualarm import io
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    base = tmp_path_factory.mktemp("wheel")
+    src = base / "src-copy"
+    src.mkdir()
+    ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "*.nbi", "*.nbc")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, src / name)
+    for name in ("src", "conf", "experiments"):
+        shutil.copytree(ROOT / name, src / name, symlinks=True, ignore=ignore)
+    dist, target = base / "dist", base / "target"
+    pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
+    subprocess.run([*pip, "wheel", "--no-deps", "--no-build-isolation", "-w", str(dist), str(src)], check=True)
+    (wheel,) = dist.glob("dualarm-*.whl")
+    subprocess.run([*pip, "install", "--no-deps", "--target", str(target), str(wheel)], check=True)
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env["PYTHONPATH"] = str(target)  # ahead of the editable install of the checkout
+    # The kernel's numba cache is keyed by source path, so the fresh copy would compile for
+    # ~10 s; these tests check packaging, so they run the kernel as plain Python.
+    env["NUMBA_DISABLE_JIT"] = "1"
+    outside = base / "elsewhere"
+    outside.mkdir()
+    return wheel, target, env, outside
+
+
+def test_wheel_contains_the_config_groups(installed):
+    wheel = installed[0]
+    names = set(zipfile.ZipFile(wheel).namelist())
+    shipped = {n.removeprefix("dualarm/conf/") for n in names if n.startswith("dualarm/conf/")}
+    expected = {str(p.relative_to(ROOT / "conf")) for p in (ROOT / "conf").rglob("*.yaml")}
+    assert expected and shipped == expected
+
+
+def test_installed_package_uses_its_own_conf(installed):
+    _, target, env, outside = installed
+    code = "import dualarm, dualarm.cli as c; print(dualarm.__file__); print(c.CONF_DIR)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=outside, capture_output=True, text=True)
+    module, conf = out.stdout.split()
+    assert Path(module).is_relative_to(target) and Path(conf) == target / "dualarm" / "conf"
+
+
+def test_installed_console_script_cfg_and_one_run(installed):
+    _, target, env, outside = installed
+    script = target / "bin" / "dualarm"
+    cfg = subprocess.run(
+        [str(script), "--cfg", "job", "controller=pd"], env=env, cwd=outside, capture_output=True, text=True
+    )
+    assert cfg.returncode == 0, cfg.stderr
+    assert yaml.safe_load(cfg.stdout)["controller"]["kind"] == "pd"
+    run = subprocess.run(
+        [str(script), "path=square", "sim.duration=0.01", f"out_root={outside / 'res'}"],
+        env=env,
+        cwd=outside,
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    metrics, problems = io.read_metrics(outside / "res")
+    assert problems == [] and metrics["path"].tolist() == ["square"] and metrics["status"].tolist() == ["ok"]
+    bad = subprocess.run([str(script), "path=triangle"], env=env, cwd=outside, capture_output=True, text=True)
+    assert bad.returncode != 0 and bad.stderr.strip().splitlines() == [
+        "dualarm: error: path=triangle: no such option; available: circle, square"
+    ]
