@@ -1,0 +1,546 @@
+"""The live and saved Rerun stream of one run (rerun-sdk 0.41).
+
+Every run gets its own :class:`rerun.RecordingStream` with ``application_id="dualarm"``
+and ``recording_id`` = the run id, so several runs in one process never mix and a
+sweep's recordings can be opened together and compared in the same views. The
+recording name is the run's choices (e.g. ``square/smc/payload_step/seed=0``); the
+choices and the run id are also recording properties (entity ``/__properties/dualarm``).
+
+Timelines: ``sim_time`` (duration, simulated seconds) and ``step`` (sequence, the
+control-step index k, t = k dt). Data is sent per chunk of ``chunk_steps`` control
+steps with ``send_columns``, while the run goes.
+
+Entity paths (time series, ``rr.Scalars``, every control step). Series are grouped in
+three entities (one row per step each, which keeps the file and the logging cost small);
+the blueprint's views show subsets of them with ``visible_series`` overrides.
+
+====================  =====================================================================  =========
+``plots/joints``      ``q11, q11_ref, q12, q12_ref, q13, q13_ref``, the same for arm 2,       rad
+                      then the errors ``e11 .. e23`` (``q_ref - q``)
+``plots/control``     torques ``tau11 .. tau23`` [N m], then sliding variables                N m, rad/s
+                      ``s11 .. s23`` [rad/s] (SMC; PD logs them too)
+``plots/grasp``       normal forces ``f1_n, f2_n`` and their target ``F_d`` [N]; tangential   N, mm, -
+                      ``f1_ty, f1_tz, f2_ty, f2_tz`` [N]; object position error
+                      ``obj_err_x, _y, _z`` and its norm ``obj_err`` [mm]; ``mu1, mu2``
+                      (``|F_t| / F_n``, inf -> NaN)
+====================  =====================================================================  =========
+
+Entity paths (3D scene, world frame of MODEL §1, metres; a frame every ``scene_period``)
+
+- ``world/arms``: ``rr.LineStrips3D``, one strip per arm, base -> shoulder -> elbow ->
+  end-effector, computed from the true q with the arm geometry, and ``rr.Points3D`` at
+  the same 8 points (the joints);
+- ``world/object``: ``rr.Boxes3D`` at ``obj_{x,y,z}``, half size (L/2, 2 cm, 2 cm);
+- ``world/forces``: ``rr.Arrows3D`` from each end-effector, the contact force that it
+  applies to the object (``FORCE_SCALE`` metres per newton);
+- ``world/path/desired``: static ``rr.LineStrips3D``: the desired paths of end-effector
+  1, end-effector 2 and the object, over the whole run;
+- ``world/path/followed``: the paths actually followed so far, one row per chunk;
+- ``events``: ``rr.TextLog`` of how the run ended (e.g. the drop time of a failed run).
+
+A default blueprint (3D scene, joint tracking, forces, torques) goes with the recording.
+
+Modes: ``save`` writes ``recording.rrd`` in the run folder as the run goes
+(``RecordingStream.save`` before anything is logged); ``spawn`` opens a local viewer, or,
+without a display, saves instead with one warning line; ``connect`` streams to ``url``
+(probed first: a refused connection is one warning line, and the run goes on without
+streaming); ``serve`` hosts a gRPC server bound to 127.0.0.1 at the port of ``url``.
+The server lives until the process exits; further runs of the same process stream to
+it as clients. No error of this module reaches the run: each sink warns at most once
+and then stops streaming.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import os
+import socket
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+import rerun.blueprint as rrb
+
+from dualarm.sinks import RerunConfig, parse_url
+
+log = logging.getLogger("dualarm.rerun")
+
+APPLICATION_ID = "dualarm"
+RRD_NAME = "recording.rrd"
+TIMELINE_TIME = "sim_time"
+TIMELINE_STEP = "step"
+FORCE_SCALE = 0.01  # [m/N] length of a force arrow: the 5 N squeeze is 5 cm
+OBJECT_HALF_YZ = 0.02  # [m] drawn half size of the object across x (the model has no width)
+CONNECT_TIMEOUT = 1.0  # [s] TCP probe of a viewer/server before connect_grpc (which blocks 5 s when refused)
+FLUSH_TIMEOUT = 10.0  # [s] longest wait at close for data to leave the process
+
+_SCALARS = rr.Scalars.descriptor_scalars()
+_STRIPS = rr.LineStrips3D.descriptor_strips()
+_POSITIONS = rr.Points3D.descriptor_positions()
+_CENTERS = rr.Boxes3D.descriptor_centers()
+_ORIGINS = rr.Arrows3D.descriptor_origins()
+_VECTORS = rr.Arrows3D.descriptor_vectors()
+
+# Servers hosted by this process in serve mode, by port: the recording that owns each.
+_SERVERS: dict[int, rr.RecordingStream] = {}
+
+# Series of the three time-series entities, in their order in each row.
+JOINT_SERIES = [n for i in (1, 2) for j in (1, 2, 3) for n in (f"q{i}{j}", f"q{i}{j}_ref")]
+JOINT_SERIES += [f"e{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+CONTROL_SERIES = [f"tau{i}{j}" for i in (1, 2) for j in (1, 2, 3)] + [f"s{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+GRASP_SERIES = ["f1_n", "f2_n", "F_d", "f1_ty", "f1_tz", "f2_ty", "f2_tz"]
+GRASP_SERIES += ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err", "mu1", "mu2"]
+
+# Colours (RGB). Arm 1 blue, arm 2 orange; joints 1-3 of arm 1 and of arm 2 in two
+# palettes, their references in lighter shades of the same hue.
+ARM_COLORS = ((31, 119, 180), (255, 127, 14))
+REF_COLORS = ((140, 180, 220), (250, 190, 130))
+OBJECT_COLOR = (44, 160, 44)
+TARGET_COLOR = (128, 128, 128)
+_JOINTS = (((31, 119, 180), (44, 160, 44), (214, 39, 40)), ((23, 190, 207), (148, 103, 189), (140, 86, 75)))
+_REFS = (((150, 190, 230), (160, 220, 160), (240, 160, 160)), ((150, 225, 235), (200, 180, 225), (200, 160, 150)))
+JOINT_SERIES_COLORS = [c for a in (0, 1) for j in range(3) for c in (_JOINTS[a][j], _REFS[a][j])]
+JOINT_SERIES_COLORS += [*_JOINTS[0], *_JOINTS[1]]
+CONTROL_SERIES_COLORS = [*_JOINTS[0], *_JOINTS[1]] * 2
+GRASP_SERIES_COLORS = [*ARM_COLORS, TARGET_COLOR, *ARM_COLORS, *REF_COLORS, *_JOINTS[0], TARGET_COLOR, *ARM_COLORS]
+
+
+def _view(title: str, entity: str, series: list[str], shown: list[str]) -> rrb.TimeSeriesView:
+    """A time-series view of some series of one entity."""
+    mask = [name in shown for name in series]
+    return rrb.TimeSeriesView(
+        name=title, origin=entity, overrides={entity: rr.SeriesLines.from_fields(visible_series=mask)}
+    )
+
+
+@functools.cache
+def blueprint() -> rrb.Blueprint:
+    """The default layout: 3D scene left; joint tracking, forces and torques right.
+
+    Built once per process: every recording of the process gets the same layout (and
+    the same view ids), so recordings opened together share their views.
+    """
+    arm = [JOINT_SERIES[6 * a : 6 * a + 6] for a in (0, 1)]
+    j, c, g = "plots/joints", "plots/control", "plots/grasp"
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="Scene", origin="world"),
+            rrb.Vertical(
+                rrb.Tabs(
+                    _view("Arm 1 joints vs reference [rad]", j, JOINT_SERIES, arm[0]),
+                    _view("Arm 2 joints vs reference [rad]", j, JOINT_SERIES, arm[1]),
+                    _view("Joint errors [rad]", j, JOINT_SERIES, JOINT_SERIES[12:]),
+                    _view("Object error [mm]", g, GRASP_SERIES, ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err"]),
+                    _view("Sliding variables [rad/s]", c, CONTROL_SERIES, CONTROL_SERIES[6:]),
+                ),
+                rrb.Tabs(
+                    _view("Normal forces vs target [N]", g, GRASP_SERIES, ["f1_n", "f2_n", "F_d"]),
+                    _view("Tangential forces [N]", g, GRASP_SERIES, ["f1_ty", "f1_tz", "f2_ty", "f2_tz"]),
+                    _view("mu_req [-]", g, GRASP_SERIES, ["mu1", "mu2"]),
+                ),
+                _view("Torques [N m]", c, CONTROL_SERIES, CONTROL_SERIES[:6]),
+                row_shares=[3, 2, 2],
+            ),
+            column_shares=[2, 3],
+        ),
+        rrb.TimePanel(timeline=TIMELINE_TIME),
+        collapse_panels=True,
+    )
+
+
+def recording_name(config: Any, name: str) -> str:
+    """The recording name of a run: its choices, e.g. ``square/smc/payload_step/seed=0``.
+
+    Path, controller and disturbance come first; the other groups (noise, payload,
+    uncertainty, object) are added as ``group=option`` when their option is not the
+    schema default; then any value override of the runner's run name
+    (``path=circle,...,controller.eps=0.01``). A ``name`` without ``=`` is taken as is.
+    """
+    if "=" not in name:
+        return name
+    from dualarm.config import Config
+
+    choices = config.choices
+    default = Config().choices
+    parts = [choices["path"], choices["controller"], choices["disturbance"]]
+    parts += [f"{g}={choices[g]}" for g in ("noise", "payload", "uncertainty", "object") if choices[g] != default[g]]
+    parts.append(f"seed={choices['seed']}")
+    parts += [p for p in name.split(",") if "=" in p and p.split("=", 1)[0] not in choices]
+    return "/".join(parts)
+
+
+class _ArrowBatch:
+    """A ready Arrow array as a Rerun component batch (the ``ComponentBatchLike`` protocol)."""
+
+    def __init__(self, array: pa.Array) -> None:
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+_VEC3 = pa.list_(pa.field("item", pa.float32(), nullable=False), 3)  # Position3D / Vector3D
+_STRIP = pa.list_(pa.field("item", _VEC3, nullable=False))  # LineStrip3D
+
+
+def _vec3(values: np.ndarray) -> pa.Array:
+    """Arrow Vec3D array of float32 from an array of shape (n, 3)."""
+    flat = pa.array(np.ascontiguousarray(values, dtype=np.float32).ravel(), type=pa.float32())
+    return pa.FixedSizeListArray.from_arrays(flat, type=_VEC3)
+
+
+def _column(descriptor: Any, array: pa.Array, per_row: int) -> rr.ComponentColumn:
+    """A component column of ``len(array) / per_row`` rows of ``per_row`` instances each.
+
+    This is the column ``<Archetype>.columns(...).partition(...)`` builds, without its
+    per-call conversions (which cost as much as the ``send_columns`` call itself).
+    """
+    offsets = np.arange(0, len(array) + 1, per_row, dtype=np.int32)
+    return rr.ComponentColumn(descriptor, _ArrowBatch(array), offsets=offsets)
+
+
+def _scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
+    """``rr.Scalars`` column from shape (rows, series): one batch of ``series`` scalars per row."""
+    flat = pa.array(np.ascontiguousarray(values, dtype=np.float64).ravel(), type=pa.float64())
+    return [_column(_SCALARS, flat, values.shape[1])]
+
+
+def served_urls() -> list[str]:
+    """URLs of the gRPC servers this process hosts (``rerun.mode=serve``); they stop at exit.
+
+    A command that wants viewers to connect after its runs have ended can print these
+    and wait (the servers keep every run's data for late viewers).
+    """
+    return [f"rerun+http://127.0.0.1:{port}/proxy" for port in _SERVERS]
+
+
+def _serving(rec: rr.RecordingStream) -> bool:
+    """Whether ``rec`` hosts a gRPC server of this process (kept open until exit)."""
+    return any(r is rec for r in _SERVERS.values())
+
+
+def _has_display() -> bool:
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def _probe(host: str, port: int) -> str | None:
+    """None if a TCP connection to host:port opens, else the reason it did not."""
+    try:
+        with socket.create_connection((host, port), timeout=CONNECT_TIMEOUT):
+            return None
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+
+
+class RerunSink:
+    """Stream one run to Rerun (see the module docstring for modes and entity paths).
+
+    Parameters
+    ----------
+    cfg : RerunConfig
+        Mode, URL, batch size and 3D frame period.
+    run_dir : pathlib.Path
+        The run's folder (``save`` writes ``recording.rrd`` there).
+    run_id : str
+        Recording id.
+    name : str
+        Recording name (the run's choices).
+    config : dualarm.Config
+        The run's configuration.
+    """
+
+    def __init__(self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> None:
+        from dualarm.simulate import COLUMNS
+
+        self.chunk_steps: int | None = cfg.chunk_steps
+        self.cfg = cfg
+        self.run_id = run_id
+        self.name = recording_name(config, name or run_id)
+        self.path: Path | None = None  # the .rrd written, if any
+        self.url: str | None = None  # where data is streamed or served, if anywhere
+        self.warning: str | None = None  # the one warning this sink gave, if any
+        self._config = config
+        self._dt = float(config.sim.dt)
+        self._every = max(1, int(round(cfg.scene_period / self._dt)))
+        self._col = {c: k for k, c in enumerate(COLUMNS)}
+        col = self._col
+        raw = JOINT_SERIES + CONTROL_SERIES + ["f1_n", "f2_n", "f1_ty", "f1_tz", "f2_ty", "f2_tz", "mu1", "mu2"]
+        raw += ["obj_x", "obj_y", "obj_z", "obj_x_ref", "obj_y_ref", "obj_z_ref"]
+        self._gather = np.array([col[c] for c in raw])  # every column the time series need, in one pass
+        self._obj_cols = [col["obj_x"], col["obj_y"], col["obj_z"]]
+        self._rows_sent = 0
+        self._pending: np.ndarray | None = None  # a short piece held back for the next batch
+        self._static_paths = False
+        frames = int(round(config.sim.duration / self._dt)) // self._every + 1
+        self._trace = np.empty((3, frames, 3))  # ee1, ee2, obj at every frame so far [m]
+        self._frames = 0
+        self._rec: rr.RecordingStream | None = None
+        try:
+            rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
+            if not self._attach(rec, cfg, Path(run_dir)):
+                return
+            self._rec = rec
+            rec.send_recording_name(self.name)
+            rec.send_property("dualarm", rr.AnyValues(run_id=run_id, name=self.name, **config.choices))
+            self._log_static(rec)
+        except Exception as exc:  # the sink must never fail the run
+            self._fail(f"could not start the Rerun stream ({type(exc).__name__}: {exc})")
+
+    # ------------------------------------------------------------------ setup
+
+    def _attach(self, rec: rr.RecordingStream, cfg: RerunConfig, run_dir: Path) -> bool:
+        """Connect ``rec`` to its sink; False (after one warning) if there is none."""
+        bp = blueprint()
+        mode = cfg.mode
+        if mode == "spawn":
+            if not _has_display():
+                self._warn(f"rerun.mode=spawn: no display to open a viewer on; saving {run_dir / RRD_NAME} instead")
+                mode = "save"
+            else:
+                try:
+                    rec.spawn(port=parse_url(cfg.url)[1], default_blueprint=bp)
+                    self.url = cfg.url
+                    return True
+                except Exception as exc:
+                    self._warn(f"rerun.mode=spawn: cannot start a viewer ({str(exc).splitlines()[0]}); saving instead")
+                    mode = "save"
+        if mode == "save":
+            run_dir.mkdir(parents=True, exist_ok=True)
+            self.path = run_dir / RRD_NAME
+            rec.save(self.path, default_blueprint=bp)
+            return True
+        host, port = parse_url(cfg.url)
+        if mode == "connect":
+            problem = _probe(host, port)
+            if problem is not None:
+                self._warn(f"rerun.mode=connect: no Rerun viewer at {cfg.url} ({problem}); the run goes on unstreamed")
+                return False
+            rec.connect_grpc(cfg.url, default_blueprint=bp)
+            self.url = cfg.url
+            return True
+        # serve: one gRPC server per port and process, bound to the loopback interface
+        self.url = f"rerun+http://127.0.0.1:{port}/proxy"
+        if port in _SERVERS:
+            rec.connect_grpc(self.url, default_blueprint=bp)
+            return True
+        try:
+            rec.set_sinks(rr.GrpcServerSink(bind_ip="127.0.0.1", port=port), default_blueprint=bp)
+        except Exception as exc:
+            self._warn(f"rerun.mode=serve: cannot serve on 127.0.0.1:{port} ({exc}); the run goes on unstreamed")
+            return False
+        _SERVERS[port] = rec
+        log.info("rerun: serving %s (connect a viewer with `rerun %s`)", self.url, self.url)
+        return True
+
+    def _log_static(self, rec: rr.RecordingStream) -> None:
+        """Series names and colours; fixed sizes and colours of the 3D scene."""
+        for entity, names, colors in (
+            ("plots/joints", JOINT_SERIES, JOINT_SERIES_COLORS),
+            ("plots/control", CONTROL_SERIES, CONTROL_SERIES_COLORS),
+            ("plots/grasp", GRASP_SERIES, GRASP_SERIES_COLORS),
+        ):
+            rec.log(entity, rr.SeriesLines(names=names, colors=colors), static=True)
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log(
+            "world/arms",
+            rr.LineStrips3D.from_fields(colors=list(ARM_COLORS), radii=[0.008, 0.008]),
+            rr.Points3D.from_fields(colors=[ARM_COLORS[0]] * 4 + [ARM_COLORS[1]] * 4, radii=[0.014] * 8),
+            static=True,
+        )
+        half = [0.5 * self._config.object.length, OBJECT_HALF_YZ, OBJECT_HALF_YZ]
+        rec.log(
+            "world/object",
+            rr.Boxes3D.from_fields(half_sizes=[half], colors=[OBJECT_COLOR], fill_mode="solid"),
+            static=True,
+        )
+        rec.log("world/forces", rr.Arrows3D.from_fields(colors=list(ARM_COLORS), radii=[0.003, 0.003]), static=True)
+        rec.log(
+            "world/path/followed",
+            rr.LineStrips3D.from_fields(colors=[*ARM_COLORS, OBJECT_COLOR], radii=[0.002] * 3),
+            static=True,
+        )
+
+    # ------------------------------------------------------------------ streaming
+
+    def on_chunk(self, rows: np.ndarray) -> None:
+        """Send the new rows (shape (n, len(COLUMNS))) as columns; never raises.
+
+        A piece shorter than a quarter of ``chunk_steps`` (typically the run's last
+        step) is held and sent with the next chunk or at :meth:`close`: each batch
+        costs about 13 ``send_columns`` calls whatever its length.
+        """
+        if self._rec is None or rows.shape[0] == 0:
+            return
+        if self._pending is not None:
+            rows = np.concatenate([self._pending, rows])
+            self._pending = None
+        if 4 * rows.shape[0] < self.cfg.chunk_steps:
+            self._pending = rows.copy()
+            return
+        try:
+            self._send(self._rec, rows)
+        except Exception as exc:
+            self._fail(f"streaming stopped ({type(exc).__name__}: {exc})")
+
+    def _send(self, rec: rr.RecordingStream, rows: np.ndarray) -> None:
+        col = self._col
+        t = rows[:, col["t"]]
+        steps = np.rint(t / self._dt).astype(np.int64)
+        # Exact nanoseconds: TimeColumn truncates float seconds * 1e9 (0.003 s -> 2999999 ns).
+        t_ns = np.rint(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
+        index = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns), rr.TimeColumn(TIMELINE_STEP, sequence=steps)]
+        n = rows.shape[0]
+        sub = rows[:, self._gather]  # (n, 38), see __init__ for the order
+        rec.send_columns("plots/joints", index, _scalars(sub[:, :18]))
+        rec.send_columns("plots/control", index, _scalars(sub[:, 18:30]))
+        grasp = np.empty((n, len(GRASP_SERIES)))
+        grasp[:, 0:2] = sub[:, 30:32]  # f1_n, f2_n
+        grasp[:, 2] = self._config.object.squeeze_force  # F_d
+        grasp[:, 3:7] = sub[:, 32:36]  # tangential
+        grasp[:, 7:10] = 1e3 * (sub[:, 38:41] - sub[:, 41:44])  # object error [mm]
+        grasp[:, 10] = np.sqrt(np.sum(grasp[:, 7:10] ** 2, axis=1))
+        mu = sub[:, 36:38]
+        grasp[:, 11:13] = np.where(np.isfinite(mu), mu, np.nan)
+        rec.send_columns("plots/grasp", index, _scalars(grasp))
+
+        if not self._static_paths:
+            self._log_desired(rec, rows[0])
+        sel = steps % self._every == 0
+        if np.any(sel):
+            self._send_scene(rec, rows[sel], t_ns[sel], steps[sel])
+        self._rows_sent += n
+
+    def _arm_points(self, rows: np.ndarray) -> np.ndarray:
+        """Base, shoulder, elbow and end-effector of both arms, shape (m, 2, 4, 3) [m]."""
+        arm = self._config.arm
+        col = self._col
+        m = rows.shape[0]
+        pts = np.zeros((m, 2, 4, 3))
+        for a, bx in enumerate((-0.5 * arm.base_separation, 0.5 * arm.base_separation)):
+            q1, q2, q3 = (rows[:, col[f"q{a + 1}{j}"]] for j in (1, 2, 3))
+            c1, s1 = np.cos(q1), np.sin(q1)
+            c2, s2 = np.cos(q2), np.sin(q2)
+            c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
+            r_e = arm.l2 * c2
+            r = r_e + arm.l3 * c23
+            pts[:, a, :, 0] = bx
+            pts[:, a, 1, 2] = arm.l1
+            pts[:, a, 2] += np.column_stack([r_e * c1, r_e * s1, arm.l1 + arm.l2 * s2])
+            pts[:, a, 3] += np.column_stack([r * c1, r * s1, arm.l1 + arm.l2 * s2 + arm.l3 * s23])
+        return pts
+
+    def _send_scene(self, rec: rr.RecordingStream, rows: np.ndarray, t_ns: np.ndarray, steps: np.ndarray) -> None:
+        """Frames of the 3D scene at the given rows (already subsampled)."""
+        col = self._col
+        m = rows.shape[0]
+        index = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns), rr.TimeColumn(TIMELINE_STEP, sequence=steps)]
+        pts = self._arm_points(rows)  # (m, 2, 4, 3)
+        joints = _vec3(pts.reshape(8 * m, 3))
+        strips = pa.ListArray.from_arrays(np.arange(0, 8 * m + 1, 4, dtype=np.int32), joints, type=_STRIP)
+        rec.send_columns("world/arms", index, [_column(_STRIPS, strips, 2), _column(_POSITIONS, joints, 8)])
+        obj = rows[:, self._obj_cols]
+        rec.send_columns("world/object", index, [_column(_CENTERS, _vec3(obj), 1)])
+        ee = pts[:, :, 3, :]  # (m, 2, 3)
+        force = np.empty((m, 2, 3))
+        force[:, 0, 0] = rows[:, col["f1_n"]]  # arm 1 pushes face 1 towards +x
+        force[:, 1, 0] = -rows[:, col["f2_n"]]  # arm 2 pushes face 2 towards -x
+        force[:, :, 1] = rows[:, [col["f1_ty"], col["f2_ty"]]]
+        force[:, :, 2] = rows[:, [col["f1_tz"], col["f2_tz"]]]
+        rec.send_columns(
+            "world/forces",
+            index,
+            [
+                _column(_ORIGINS, _vec3(ee.reshape(2 * m, 3)), 2),
+                _column(_VECTORS, _vec3(FORCE_SCALE * force.reshape(2 * m, 3)), 2),
+            ],
+        )
+        k0, k = self._frames, min(self._frames + m, self._trace.shape[1])
+        self._trace[0:2, k0:k] = ee[: k - k0].transpose(1, 0, 2)
+        self._trace[2, k0:k] = obj[: k - k0]
+        self._frames = k
+        points = _vec3(self._trace[:, :k].reshape(3 * k, 3))
+        strips = pa.ListArray.from_arrays(np.array([0, k, 2 * k, 3 * k], dtype=np.int32), points, type=_STRIP)
+        last = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns[-1:]), rr.TimeColumn(TIMELINE_STEP, sequence=steps[-1:])]
+        rec.send_columns("world/path/followed", last, [_column(_STRIPS, strips, 3)])
+
+    def _log_desired(self, rec: rr.RecordingStream, first: np.ndarray) -> None:
+        """Static desired paths over the whole run, from the path definition.
+
+        The end-effector commands are the object path plus a constant grasp offset
+        (MODEL §4), taken here from the run's first row.
+        """
+        from dualarm.paths import sample
+
+        cfg = self._config
+        t = np.arange(0.0, cfg.sim.duration + 0.5 * self._dt, max(self.cfg.scene_period, self._dt))
+        p = sample(cfg.path, t).p
+        col = self._col
+        obj0 = np.array([first[col[f"obj_{c}_ref"]] for c in "xyz"])
+        strips = [p + (np.array([first[col[f"ee{i}_{c}_ref"]] for c in "xyz"]) - obj0) for i in (1, 2)] + [p]
+        rec.log(
+            "world/path/desired",
+            rr.LineStrips3D(strips, colors=[*REF_COLORS, (150, 210, 150)], radii=[0.0015] * 3),
+            static=True,
+        )
+        self._static_paths = True
+
+    # ------------------------------------------------------------------ end
+
+    def close(self, result: Any) -> None:
+        """Log how the run ended, flush, and close the stream; never raises.
+
+        Parameters
+        ----------
+        result : SimResult or None
+            The run's result. Rows held back are sent here; if no chunk was streamed
+            at all (the run was not chunked), its whole time series is.
+        """
+        rec = self._rec
+        if rec is None:
+            return
+        try:
+            if self._pending is not None:
+                self._send(rec, self._pending)
+                self._pending = None
+            elif result is not None and self._rows_sent == 0 and len(result.data):
+                self._send(rec, result.data)
+            if result is not None:
+                t_end = result.fail_time if result.fail_time is not None else (result.t[-1] if len(result.t) else 0.0)
+                text = f"run {result.status}" + (f": {result.reason}" if result.reason else "")
+                rec.send_columns(
+                    "events",
+                    [
+                        rr.TimeColumn(TIMELINE_TIME, duration=np.array([round(t_end * 1e9)], dtype="timedelta64[ns]")),
+                        rr.TimeColumn(TIMELINE_STEP, sequence=[int(round(t_end / self._dt))]),
+                    ],
+                    rr.TextLog.columns(text=[text], level=["INFO" if result.status == "ok" else "WARN"]),
+                )
+            rec.flush(timeout_sec=FLUSH_TIMEOUT)
+            if not _serving(rec):
+                rec.disconnect()  # closes the .rrd (writes its footer) or the connection
+        except Exception as exc:
+            self._fail(f"could not finish the Rerun stream ({type(exc).__name__}: {exc})")
+        self._rec = None
+
+    # ------------------------------------------------------------------ warnings
+
+    def _warn(self, message: str) -> None:
+        if self.warning is None:
+            self.warning = message
+            log.warning("%s [run %s]", message, self.run_id)
+
+    def _fail(self, message: str) -> None:
+        """Warn once and stop streaming."""
+        self._warn(f"rerun.mode={self.cfg.mode}: {message}")
+        rec, self._rec = self._rec, None
+        if rec is not None and not _serving(rec):
+            try:
+                rec.disconnect()
+            except Exception:  # already failing; the warning has been given
+                pass
