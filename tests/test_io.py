@@ -80,10 +80,10 @@ def test_interrupted_run_is_not_complete(tmp_path, result, monkeypatch):
     d = tmp_path / "run"
     real = io.write_table_atomic
 
-    def fail_on_metrics(df, path, metadata):
+    def fail_on_metrics(df, path, metadata, **kwargs):
         if path.name == io.METRICS:
             raise KeyboardInterrupt
-        real(df, path, metadata)
+        real(df, path, metadata, **kwargs)
 
     monkeypatch.setattr(io, "write_table_atomic", fail_on_metrics)
     with pytest.raises(KeyboardInterrupt):

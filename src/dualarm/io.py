@@ -26,6 +26,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -67,29 +68,44 @@ def _metadata(config: Config, run_id: str, extra: dict[str, str] | None) -> dict
     return meta
 
 
-def write_table_atomic(df: pd.DataFrame, path: Path, metadata: dict[bytes, bytes]) -> None:
-    """Write a DataFrame to Parquet at ``path`` atomically, with schema metadata.
+def write_table_atomic(
+    df: pd.DataFrame | pa.Table, path: Path, metadata: dict[bytes, bytes], use_dictionary: bool = True
+) -> None:
+    """Write a table to Parquet at ``path`` atomically, with schema metadata.
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or pyarrow.Table
     path : pathlib.Path
         Final file name; a temporary file in the same folder is renamed onto it.
     metadata : dict of bytes to bytes
         Added to the Arrow schema metadata.
+    use_dictionary : bool
+        Parquet dictionary encoding. Off for float time series: it saves nothing on
+        them and costs two thirds of the write time.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    table = pa.Table.from_pandas(df, preserve_index=False)
+    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        pq.write_table(table, tmp)
+        pq.write_table(table, tmp, use_dictionary=use_dictionary)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def timeseries_table(result: Any) -> pa.Table:
+    """The time series of a :class:`~dualarm.simulate.SimResult` as an Arrow table.
+
+    Built straight from ``result.data`` (one contiguous copy, no pandas), with the
+    column names of ``result.columns``; equal to ``pa.Table.from_pandas(result.to_pandas())``.
+    """
+    cols = np.ascontiguousarray(result.data.T)
+    return pa.Table.from_arrays([pa.array(c) for c in cols], names=list(result.columns))
 
 
 def metrics_row(result: Any, run_id: str) -> pd.DataFrame:
@@ -124,7 +140,7 @@ def write_run(
     run_dir = Path(run_dir)
     meta = _metadata(result.config, run_id, extra_meta)
     if timeseries:
-        write_table_atomic(result.to_pandas(), run_dir / TIMESERIES, meta)
+        write_table_atomic(timeseries_table(result), run_dir / TIMESERIES, meta, use_dictionary=False)
     write_table_atomic(metrics_row(result, run_id), run_dir / METRICS, meta)
 
 

@@ -32,8 +32,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from dualarm.config import Config
 from dualarm.io import METRICS, config_hash, is_complete, write_run
 from dualarm.simulate import simulate
@@ -130,10 +128,9 @@ def check_reachable(config: Config) -> None:
     Computes the joint references over the whole run, as :func:`dualarm.simulate` does
     before its first step (a few milliseconds).
     """
-    from dualarm.simulate import _reference  # the reference that simulate() computes first
+    from dualarm.simulate import reference  # the reference that simulate() computes first
 
-    n = int(round(config.sim.duration / config.sim.dt)) + 1
-    _reference(config, np.arange(n) * config.sim.dt)
+    reference(config)
 
 
 def run_one(

@@ -115,8 +115,33 @@ class SimResult:
         return pd.DataFrame(self.data, columns=self.columns)
 
 
-def _reference(cfg: Config, t: np.ndarray) -> dict[str, np.ndarray]:
-    """Object path, end-effector commands and joint references at times t."""
+def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Object path, end-effector commands and joint references (MODEL §1, §4).
+
+    This is what :func:`simulate` computes before its first step; calling it alone
+    checks that a configuration's path can be followed, without simulating.
+
+    Parameters
+    ----------
+    cfg : Config
+    t : ndarray, shape (n,), optional
+        Times [s]; by default the run's control instants ``0, dt, ..., duration``.
+
+    Returns
+    -------
+    dict of ndarray
+        ``obj`` (n, 3) object path [m]; ``ee`` (n, 6) end-effector commands [m];
+        ``q``, ``qd``, ``qdd`` (n, 6) joint references [rad, rad/s, rad/s^2], arm 1
+        then arm 2; ``fdes`` (n, 6) desired force of each arm on the object [N].
+
+    Raises
+    ------
+    KinematicsError
+        If a target is out of reach or too close to a singularity; the message names
+        the arm, the point, the time and the reason.
+    """
+    if t is None:
+        t = np.arange(int(round(cfg.sim.duration / cfg.sim.dt)) + 1) * cfg.sim.dt
     arm = cfg.arm
     g = cfg.sim.gravity
     path = sample(cfg.path, t)
@@ -308,7 +333,7 @@ def simulate(
     cfg = config if config is not None else Config()
     n = int(round(cfg.sim.duration / cfg.sim.dt)) + 1
     t = np.arange(n) * cfg.sim.dt
-    ref = _reference(cfg, t)
+    ref = reference(cfg, t)
     packed = _pack(cfg)
     x0 = _initial_state(cfg, ref)
     m_obj, fext = _disturbances(cfg, t)
@@ -342,6 +367,9 @@ def simulate(
     )
     res.metrics = compute(res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time)
     return res
+
+
+_reference = reference  # the name the benchmarks use
 
 
 def replace_seed(cfg: Config, seed: int) -> Config:
