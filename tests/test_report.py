@@ -364,3 +364,20 @@ def test_hydra_callback_builds_the_report(sweep, tmp_path):
     empty.mkdir()
     ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(empty)}}}))  # warns only
     assert not (empty / "report.md").exists()
+
+
+def test_hydra_callback_builds_in_the_study_folder_not_the_sweep_dir(sweep, tmp_path):
+    """With the runner's layout the runs live in <out_root>/<study>; hydra.sweep.dir holds only logs."""
+    from omegaconf import OmegaConf
+
+    from dualarm.report.callback import ReportCallback
+
+    study = tmp_path / "out" / "mystudy"
+    logs = study / ".hydra-logs" / "multirun_x"
+    logs.mkdir(parents=True)
+    shutil.copytree(next(sweep.glob("path=circle,controller=pd,disturbance=none,noise=none*")), study / "run0")
+    cfg = OmegaConf.create(
+        {"out_root": str(tmp_path / "out"), "study": "mystudy", "hydra": {"sweep": {"dir": str(logs)}}}
+    )
+    ReportCallback().on_multirun_end(cfg)
+    assert (study / "report.md").exists() and not (logs / "report.md").exists()

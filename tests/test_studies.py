@@ -98,6 +98,22 @@ def test_paper_table2_resume_skips_and_rewrites_nothing(paper_table2):
     assert {p: p.stat().st_mtime_ns for p in sorted((out / "paper_table2").rglob("*.parquet"))} == before
 
 
+def test_monte_carlo_batched_dry_run_plans_its_blocks(tmp_path):
+    """``--batched --dry-run`` composes every (controller, scenario) and plans the blocks, writing nothing."""
+    data = yaml.safe_load((EXPERIMENTS_DIR / "monte_carlo.yaml").read_text())
+    n_seeds, block = 7, int(data["batch"]["block_size"])
+    cells = 2 * len(data["sweeps"])  # controller=smc,pd in every sweep
+    proc = study(
+        "monte_carlo", "--batched", "--dry-run", "--n-seeds", str(n_seeds), "--out", str(tmp_path), cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    blocks = cells * math.ceil(n_seeds / block)
+    assert (
+        f"{cells * n_seeds} runs = {cells} (controller, scenario) x {n_seeds} seeds, in {blocks} blocks" in proc.stdout
+    )
+    assert not (tmp_path / "monte_carlo").exists()
+
+
 def test_unknown_study_is_one_line(tmp_path):
     proc = study("no_such_study", "--out", str(tmp_path), cwd=tmp_path)
     out = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]

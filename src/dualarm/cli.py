@@ -361,12 +361,25 @@ def study_main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("name", nargs="?", help="study name (experiments/NAME.yaml) or a study file")
     parser.add_argument("overrides", nargs="*", help="Hydra overrides added to every block")
     parser.add_argument("--out", default="results", help="results root (default: results)")
-    parser.add_argument("--jobs", type=int, default=1, help="parallel jobs via hydra-joblib-launcher (default: 1)")
+    parser.add_argument(
+        "--jobs", type=int, default=None,
+        help="parallel jobs via hydra-joblib-launcher (default: 1); with --batched: worker processes "
+        "(default: every core)",
+    )  # fmt: skip
     parser.add_argument("--force", action="store_true", help="re-run runs that are already complete")
     parser.add_argument("--experiments", default=None, help=f"folder of study files (default: {EXPERIMENTS_DIR})")
     parser.add_argument("--no-report", action="store_true", help="do not build the report at the end")
     parser.add_argument("--dry-run", action="store_true", help="compose and validate every job, print the plan, exit")
     parser.add_argument("--list", action="store_true", help="list the known studies and exit")
+    parser.add_argument(
+        "--batched", action="store_true",
+        help="run through dualarm.batch: blocks of seeds per process, one Parquet dataset in OUT/NAME/metrics/ "
+        "(sweeps may vary only controller and sim.seed)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--n-seeds", type=int, default=None, metavar="N",
+        help="run N consecutive seeds from the study's first one instead of its sim.seed sweep",
+    )  # fmt: skip
     args = parser.parse_intermixed_args(argv)
     folder = Path(args.experiments) if args.experiments else EXPERIMENTS_DIR
     if args.list or not args.name:
@@ -377,10 +390,17 @@ def study_main(argv: Sequence[str] | None = None) -> None:
                 description = f"(unreadable: {exc})"
             print(f"{path.stem}: {(description.splitlines() or [''])[0]}")
         return
+    if args.n_seeds is not None and args.n_seeds < 1:
+        _fail(f"--n-seeds: must be >= 1, got {args.n_seeds}", prog="dualarm-study")
+    if args.batched:
+        _study_batched(args, folder)
+        return
     try:
         name, blocks, _ = load_study(args.name, folder)
+        if args.n_seeds is not None:
+            blocks = {block: _with_seeds(ovs, args.n_seeds) for block, ovs in blocks.items()}
         common = [f"study={name}", f"out_root={args.out}", *(["force=true"] if args.force else [])]
-        if args.jobs > 1:
+        if args.jobs is not None and args.jobs > 1:
             try:
                 import hydra_plugins.hydra_joblib_launcher  # noqa: F401
             except ImportError:
@@ -412,6 +432,110 @@ def study_main(argv: Sequence[str] | None = None) -> None:
     if not args.no_report:
         _build_report(study_dir)
     raise SystemExit(_exit_code(outcomes))
+
+
+def _first_seed(override: str) -> int:
+    """The first seed of a ``sim.seed=...`` override (a value, a range or a list)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    (o,) = OverridesParser.create().parse_overrides([override])
+    if o.is_sweep_override():
+        return int(next(iter(o.sweep_iterator())))
+    return int(o.get_value_element_as_str())
+
+
+def _with_seeds(overrides: Sequence[str], n_seeds: int) -> list[str]:
+    """A block's overrides with its ``sim.seed`` sweep replaced by ``n_seeds`` consecutive seeds."""
+    seeds = [o for o in overrides if _override_key(o) == "sim.seed"]
+    try:
+        first = _first_seed(seeds[0]) if seeds else 0
+    except Exception as exc:
+        raise BadInput(f"{seeds[0]}: {describe(exc)}") from None
+    rest = [o for o in overrides if _override_key(o) != "sim.seed"]
+    return [*rest, f"sim.seed=range({first},{first + n_seeds})"]
+
+
+def _batched_study(args: argparse.Namespace, folder: Path) -> Any:
+    """The :class:`dualarm.batch.Study` of a study file, with the command line's overrides in every sweep.
+
+    The overrides are appended to each sweep line of a copy of the study file (in a
+    temporary folder, under the same name), which :func:`dualarm.batch.load_study`
+    then composes with the project's ``conf/``: a batched run has the configuration
+    (and the ``config_hash``) of the same run made by ``dualarm``.
+    """
+    import tempfile
+
+    from dualarm import batch
+
+    name, _, _ = load_study(args.name, folder)
+    path = Path(args.name)
+    if path.suffix not in (".yaml", ".yml") or not path.is_file():
+        path = folder / f"{name}.yaml"
+    for o in args.overrides:
+        key = _override_key(o)
+        if key.startswith("hydra") or key in ("study", "out_root", "force", "rerun", "timeseries"):
+            raise BadInput(f"{o}: not an override of the runs; --batched takes config values (e.g. sim.duration=1)")
+    if not args.overrides:
+        return batch.load_study(path, conf_dir=CONF_DIR)
+    data = yaml.safe_load(path.read_text())
+    extra = [str(o) for o in args.overrides]
+    for block, line in data["sweeps"].items():
+        tokens = shlex.split(line) if isinstance(line, str) else [str(x) for x in line]
+        data["sweeps"][block] = " ".join(shlex.quote(t) for t in [*tokens, *extra])
+    with tempfile.TemporaryDirectory(prefix="dualarm-study-") as tmp:
+        copy_path = Path(tmp) / f"{name}.yaml"
+        copy_path.write_text(yaml.safe_dump(data, sort_keys=False))
+        return batch.load_study(copy_path, conf_dir=CONF_DIR)
+
+
+def _study_batched(args: argparse.Namespace, folder: Path) -> NoReturn:
+    """``dualarm-study NAME --batched``: the study through :func:`dualarm.batch.run_study_batched`, then the report."""
+    from dualarm import batch
+    from dualarm.io import config_hash
+
+    prog = "dualarm-study"
+    if args.force:
+        _fail("--force is not supported with --batched: delete OUT/NAME/metrics to run complete blocks again", prog)
+    try:
+        study = _batched_study(args, folder)
+        blocks = batch.plan_blocks(study, args.n_seeds)
+    except BadInput as exc:
+        _fail(str(exc), prog)
+    except Exception as exc:  # ConfigError, Hydra's composition errors: one line
+        _fail(describe(exc), prog)
+    study_dir = Path(args.out) / study.name
+    n_runs = sum(len(b.seeds) for b in blocks)
+    seeds = study.seed_list(args.n_seeds)
+    print(
+        f"study {study.name} (batched): {n_runs} runs = {len(study.templates)} (controller, scenario) x "
+        f"{len(seeds)} seeds, in {len(blocks)} blocks -> {study_dir}",
+        flush=True,
+    )
+    if args.dry_run:
+        for c, s in study.templates:
+            first = config_hash(study.config(c, s, seeds[0]))
+            print(f"  {s} / {c}: seeds {seeds[0]}..{seeds[-1]}, config hash of seed {seeds[0]}: {first}")
+        raise SystemExit(0)
+    try:
+        res = batch.run_study_batched(study, n_seeds=args.n_seeds, n_workers=args.jobs, out_dir=study_dir)
+    except KeyboardInterrupt:
+        print("dualarm-study: interrupted; the same command resumes (complete blocks are skipped)", file=sys.stderr)
+        raise SystemExit(130) from None
+    except (ConfigError, KinematicsError) as exc:
+        _fail(describe(exc), prog)
+    ok = int((res.metrics["status"] == "ok").sum()) if not res.metrics.empty else 0
+    print(
+        f"{res.n_runs} runs in {res.wall_time:.1f} s ({res.runs_per_second:.1f} runs/s): {len(res.done)} blocks done, "
+        f"{len(res.skipped)} skipped, {len(res.failed)} failed; {len(res.metrics)} runs in the folder "
+        f"({ok} ok, {len(res.metrics) - ok} failed)",
+        flush=True,
+    )
+    for block, why in res.failed.items():
+        print(f"  failed block: {block}: {why}", flush=True)
+    print(f"results: {study_dir}", flush=True)
+    if not args.no_report:
+        _build_report(study_dir)
+    raise SystemExit(1 if res.failed else 0)
 
 
 def _build_report(study_dir: Path) -> None:

@@ -2,12 +2,15 @@
 
 It rebuilds the paper's Table 2 beside the published values, tabulates every other
 metric, draws the paper's figures from the runs' time series, and records the
-provenance of every run. It reads only what runs wrote (Parquet files and their
-embedded config, through :mod:`dualarm.io`) and never simulates.
+provenance of every run. When cells hold several seeds (a Monte Carlo study) it adds
+their spread, confidence intervals and the paired SMC/PD comparison
+(:mod:`dualarm.report.montecarlo`). It reads only what runs wrote (per-run Parquet
+folders and batched datasets, with their embedded configs, see
+:mod:`dualarm.report.load`) and never simulates.
 
 Command line::
 
-    dualarm-report RESULTS_DIR [--out OUT_DIR]
+    dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR]
 
 From Python::
 
@@ -26,6 +29,7 @@ from pathlib import Path
 
 from dualarm.report.figures import all_figures
 from dualarm.report.load import CHOICES, ReportError, Results, load
+from dualarm.report.montecarlo import section as montecarlo_section
 from dualarm.report.render import Block, Bullets, Details, FigureBlock, Heading, Para, TableBlock, to_html, to_markdown
 from dualarm.report.summary import summary
 from dualarm.report.tables import (
@@ -63,21 +67,41 @@ def _provenance(res: Results) -> list[Block]:
              str(r["command"]) or "—"]
         )  # fmt: skip
     blocks: list[Block] = [TableBlock(table)]
-    seen: set[str] = set()
-    for _, r in runs.iterrows():
-        h = str(r["config_hash"])
-        if h in seen:
-            continue
-        seen.add(h)
-        users = [str(d) for d in runs.loc[runs["config_hash"] == h, "run_dir"]]
+    # One full config per distinct config up to the seed: a Monte Carlo cell of 100 seeds
+    # shows its config once, with its seeds, not 100 times.
+    groups: dict[str, list[int]] = {}
+    for i, d in enumerate(runs["run_dir"]):
+        cfg = res.configs[str(d)]
+        key = json.dumps({g: v for g, v in cfg.items() if g != "sim"}, sort_keys=True)
+        key += json.dumps({k: v for k, v in cfg.get("sim", {}).items() if k != "seed"}, sort_keys=True)
+        groups.setdefault(key, []).append(i)
+    for idx in groups.values():
+        first = runs.iloc[idx[0]]
+        users = [str(d) for d in runs["run_dir"].iloc[idx]]
         more = f" (and {len(users) - 1} more run(s))" if len(users) > 1 else ""
+        seeds = sorted({int(s) for s in runs["seed"].iloc[idx]})
+        seed_text = f", seeds {_ranges(seeds)} (only sim.seed differs)" if len(seeds) > 1 else ""
         cfg = res.configs[users[0]]
         text = "{\n" + ",\n".join(f" {json.dumps(g)}: {json.dumps(v)}" for g, v in cfg.items()) + "\n}"
-        blocks.append(Details(f"Config {h}: {users[0]}{more}", text, "json"))
+        blocks.append(Details(f"Config {first['config_hash']}: {users[0]}{more}{seed_text}", text, "json"))
     return blocks
 
 
-def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], Table]:
+def _ranges(values: list[int]) -> str:
+    """``[0, 1, 2, 5]`` -> ``"0–2, 5"``."""
+    out: list[str] = []
+    start = prev = values[0]
+    for v in [*values[1:], None]:
+        if v is not None and v == prev + 1:
+            prev = v
+            continue
+        out.append(str(start) if start == prev else f"{start}–{prev}")
+        if v is not None:
+            start = prev = v
+    return ", ".join(out)
+
+
+def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], Table, dict]:
     runs = res.runs
     n_fail = int((runs["status"] != "ok").sum())
     now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
@@ -86,10 +110,12 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     t2, numbers = table2(cells)
     figs = all_figures(res, cells, fig_dir)  # first: an unreadable time series lands in res.problems
     text = summary(res, comps)
+    mc_blocks, mc_summary, mc_paired = montecarlo_section(res, fig_dir)
+    sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),
         Para(
-            f"Built {now} by dualarm {_version()} from {res.root} — {len(runs)} run(s), {len(runs) - n_fail} ok, "
+            f"Built {now} by dualarm {_version()} from {sources} — {len(runs)} run(s), {len(runs) - n_fail} ok, "
             f"{n_fail} failed. This report reads only what the runs wrote (their Parquet files and embedded "
             "configs); nothing was simulated again."
         ),
@@ -133,6 +159,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     else:
         blocks.append(Para("No run in this folder belongs to a scenario of the paper's Table 2."))
 
+    blocks += mc_blocks
     blocks += [Heading(2, "2. Every metric, per run"), TableBlock(metrics_table(res))]
     ok = runs[runs["status"] == "ok"]
     marginal = ok[ok["mu_req_max"].astype(float) > 1]
@@ -166,18 +193,23 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         )
     )
     blocks += _provenance(res)
-    return blocks, numbers
+    return blocks, numbers, {"montecarlo_summary.csv": mc_summary, "montecarlo_paired.csv": mc_paired}
 
 
-def build_report(results_dir: str | Path, out_dir: str | Path | None = None) -> Path:
+def build_report(results_dir: str | Path | Sequence[str | Path], out_dir: str | Path | None = None) -> Path:
     """Build ``report.md``, ``report.html``, ``table2.csv`` and the figures of a results folder.
+
+    With several seeds per cell also ``montecarlo_summary.csv`` and
+    ``montecarlo_paired.csv`` (the statistics at full precision, unscaled units).
 
     Parameters
     ----------
-    results_dir : path
-        A study, a sweep or a single run folder (searched recursively for runs).
+    results_dir : path or sequence of path
+        A study, a sweep or a single run folder (searched recursively for runs, per-run
+        or batched); several folders are merged, each run counted once.
     out_dir : path, optional
-        Where to write; ``results_dir`` by default. Figures go to ``<out_dir>/report_figures``.
+        Where to write; ``results_dir`` (the first one) by default. Figures go to
+        ``<out_dir>/report_figures``.
 
     Returns
     -------
@@ -190,32 +222,41 @@ def build_report(results_dir: str | Path, out_dir: str | Path | None = None) -> 
         If the folder does not exist or holds no readable dualarm run.
     """
     res = load(results_dir)
-    out = Path(out_dir) if out_dir is not None else Path(results_dir)
+    out = Path(out_dir) if out_dir is not None else res.root
     out.mkdir(parents=True, exist_ok=True)
     fig_dir = out / FIG_DIR
     if fig_dir.is_dir():
         for old in fig_dir.glob("*.png"):  # figures of an earlier report; only ours live here
             old.unlink()
-    blocks, numbers = _document(res, out, fig_dir)
+    blocks, numbers, extra = _document(res, out, fig_dir)
     md = out / "report.md"
     md.write_text(to_markdown(blocks, out), encoding="utf-8")
     (out / "report.html").write_text(to_html(blocks, f"dualarm report: {res.root.resolve().name}"), encoding="utf-8")
     numbers.to_csv(out / "table2.csv", index=False)
+    for name, df in extra.items():
+        if df.empty:
+            (out / name).unlink(missing_ok=True)  # from an earlier report of this folder
+        else:
+            df.to_csv(out / name, index=False)
     return md
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``dualarm-report RESULTS_DIR [--out OUT_DIR]``: exit 0 on success, 2 on an unusable folder."""
+    """``dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR]``: exit 0 on success, 2 on an unusable folder."""
     parser = argparse.ArgumentParser(
         prog="dualarm-report",
         description="Build report.md and report.html (Table 2 beside the paper, metrics, figures) from a results "
         "folder: a study, a sweep or one run.",
     )
-    parser.add_argument("results_dir", metavar="RESULTS_DIR", help="folder written by dualarm runs")
-    parser.add_argument("--out", default=None, help="output folder (default: RESULTS_DIR)")
+    parser.add_argument(
+        "results_dir", metavar="RESULTS_DIR", nargs="+",
+        help="folder written by dualarm runs (per-run or batched); several folders are merged, each run counted once",
+    )  # fmt: skip
+    parser.add_argument("--out", default=None, help="output folder (default: the first RESULTS_DIR)")
     args = parser.parse_args(argv)
+    dirs = args.results_dir[0] if len(args.results_dir) == 1 else args.results_dir
     try:
-        path = build_report(args.results_dir, args.out)
+        path = build_report(dirs, args.out)
     except ReportError as exc:
         print(f"dualarm-report: error: {exc}", file=sys.stderr)
         return 2

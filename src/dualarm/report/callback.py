@@ -8,8 +8,11 @@ it. Enable it in a study's config::
         report:
           _target_: dualarm.report.callback.ReportCallback
 
-A report that cannot be built (e.g. every run was interrupted) is logged as a warning:
-it never turns a finished sweep into an error.
+The report is built in the study's results folder, ``<out_root>/<study>`` of the job
+config (the runner writes the runs there; ``hydra.sweep.dir`` holds only Hydra's logs).
+A config without ``out_root``/``study`` falls back to ``hydra.sweep.dir``. A report
+that cannot be built (e.g. every run was interrupted) is logged as a warning: it never
+turns a finished sweep into an error.
 """
 
 from __future__ import annotations
@@ -26,12 +29,16 @@ log = logging.getLogger(__name__)
 
 
 class ReportCallback(Callback):
-    """Build ``report.md`` and ``report.html`` in the sweep folder at the end of a multirun."""
+    """Build ``report.md`` and ``report.html`` in ``<out_root>/<study>`` at the end of a multirun."""
 
     def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
-        sweep_dir = Path(str(config.hydra.sweep.dir))
+        out_root, study = config.get("out_root"), config.get("study")
+        if out_root is not None and study is not None:
+            study_dir = Path(str(out_root)) / str(study)
+        else:
+            study_dir = Path(str(config.hydra.sweep.dir))
         try:
-            path = build_report(sweep_dir)
+            path = build_report(study_dir)
         except ReportError as exc:
             log.warning("report not built: %s", exc)
             return
