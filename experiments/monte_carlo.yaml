@@ -5,7 +5,8 @@ description: |
   numbers). Both sweeps carry the noise: without it a run does not depend on its seed, and 100
   seeds of the noise-free payload step would be 100 copies of one run.
   Batched (one process per block of seeds, one Parquet dataset; the way to run it):
-    python -m dualarm.batch monte_carlo [--n-seeds 100] [--workers 2] [--out results/monte_carlo]
+    dualarm-study monte_carlo --batched [--n-seeds 100] [--jobs 2] [--out results]
+  or, without the report, python -m dualarm.batch monte_carlo [--n-seeds 100] [--workers 2]
   As separate Hydra jobs (400 process-level jobs; slow, same configurations):
     dualarm-study monte_carlo --jobs 2
 # Each sweep is one Hydra multirun (the cartesian product of its overrides): 2 x 100 runs each.
