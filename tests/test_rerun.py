@@ -175,6 +175,53 @@ def test_saved_scene_is_the_arm_geometry(saved):
     np.testing.assert_allclose(vec[:, 1, 2], rows["f2_tz"], atol=1e-5)
 
 
+def _blueprint_content(path: Path) -> dict[str, dict]:
+    """The blueprint of a file: its component values by entity path (no row ids or log times).
+
+    Rerun draws a random id for each visualizer override every time a blueprint is logged;
+    each id is checked to name an override entity of the same view, then replaced by ``#``.
+    """
+    import uuid
+
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    raw: dict[str, dict] = {}
+    for chunk in reader.stream(store=store).to_chunks():
+        batch = chunk.to_record_batch()
+        raw.setdefault(chunk.entity_path, {}).update(
+            {name: batch.column(name).to_pylist() for name in batch.schema.names if ":" in name}
+        )
+    out: dict[str, dict] = {}
+    for entity, components in raw.items():
+        ids = components.get("ActiveVisualizers:instruction_ids")
+        if ids is not None:
+            (row,) = ids
+            for instruction in row:
+                assert f"{entity}/{uuid.UUID(bytes=bytes(instruction))}" in raw  # the id names an override
+            components = {**components, "ActiveVisualizers:instruction_ids": [["#"] * len(row)]}
+        head, sep, _ = entity.rpartition("/visualizers/")
+        out[head + sep + "#" if sep else entity] = components
+    return out
+
+
+def test_cached_blueprint_writes_the_same_layout(tmp_path):
+    """The blueprint replayed from its cached Arrow batches equals the one rerun builds itself."""
+    import rerun as rr
+
+    from dualarm.sinks.rerun import CachedBlueprint, blueprint, default_blueprint
+
+    assert isinstance(default_blueprint(), CachedBlueprint)  # the fast path is the one in use
+    files = {}
+    for kind, bp in (("plain", blueprint()), ("cached", default_blueprint())):
+        rec = rr.RecordingStream("dualarm", recording_id=f"bp-{kind}")
+        files[kind] = tmp_path / f"{kind}.rrd"
+        rec.save(files[kind], default_blueprint=bp)
+        rec.disconnect()
+    plain, cached = (_blueprint_content(f) for f in files.values())
+    assert len(plain) > 20  # viewport, panels, containers, 10 views and their series overrides
+    assert cached == plain
+
+
 def test_failed_run_is_recorded_up_to_the_drop(tmp_path):
     """A run that drops the object keeps its rows up to the drop, and says so in ``events``."""
     cfg = Config().replace(noise=dict(name="gaussian_paper", sigma=0.0707, velocity="filtered_difference"), sim=SHORT)

@@ -39,6 +39,14 @@ Entity paths (3D scene, world frame of MODEL §1, metres; a frame every ``scene_
 - ``events``: ``rr.TextLog`` of how the run ended (e.g. the drop time of a failed run).
 
 A default blueprint (3D scene, joint tracking, forces, torques) goes with the recording.
+It is built and converted to Arrow once per process (:func:`default_blueprint`) and only
+replayed into each recording, as is the static styling of the entities.
+
+Cost (``benchmarks/bench_rerun.py``, default 5 s run, 2-core machine shared with other
+jobs): ``save`` adds about 20 ms of wall clock and 30 ms of CPU (the rest runs in Rerun's
+file-writer thread) to a run: ~5 ms for the recording, its blueprint and static data,
+~10 ms for the five batches of time series (1.7 MB of float64) and 3D scene, ~4 ms at
+:meth:`RerunSink.close` (flushing, footer). ``import rerun`` adds ~0.3 s once per process.
 
 Modes: ``save`` writes ``recording.rrd`` in the run folder as the run goes
 (``RecordingStream.save`` before anything is logged); ``spawn`` opens a local viewer, or,
@@ -152,6 +160,55 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
+class _Replay:
+    """Stands in for a recording stream while a blueprint logs itself: keeps what it logs."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, list[Any], dict[str, Any]]] = []
+
+    def log(self, entity_path: str, entity: Any, **kwargs: Any) -> None:
+        batches = entity.as_component_batches() if hasattr(entity, "as_component_batches") else entity
+        self.calls.append((entity_path, list(batches), kwargs))
+
+
+class CachedBlueprint:
+    """A blueprint converted to Arrow once, replayed into each recording (a ``BlueprintLike``).
+
+    ``rerun`` turns a :class:`rerun.blueprint.Blueprint` into its component batches again
+    for every ``save``/``connect_grpc``/``spawn`` (about 4 ms, a sixth of what a recording
+    costs). This keeps the batches of :func:`blueprint` and only logs them again, which
+    gives the same blueprint entities and components (the view ids are fixed at build time).
+
+    Parameters
+    ----------
+    bp : rerun.blueprint.Blueprint
+        The layout to cache.
+    """
+
+    def __init__(self, bp: rrb.Blueprint) -> None:
+        replay = _Replay()
+        bp._log_to_stream(replay)  # type: ignore[arg-type]  # the duck-typed stream above
+        self.calls = replay.calls
+
+    def to_blueprint(self) -> CachedBlueprint:
+        """The ``BlueprintLike`` protocol of ``rerun``."""
+        return self
+
+    def _log_to_stream(self, stream: rr.RecordingStream) -> None:
+        for entity_path, batches, kwargs in self.calls:
+            stream.log(entity_path, batches, **kwargs)
+
+
+@functools.cache
+def default_blueprint() -> rrb.Blueprint | CachedBlueprint:
+    """:func:`blueprint`, cached as Arrow batches (the plain blueprint if that fails)."""
+    try:
+        return CachedBlueprint(blueprint())
+    except Exception as exc:  # a rerun-sdk whose blueprint internals differ: the slow path still works
+        log.debug("rerun: blueprint not cached (%s)", exc)
+        return blueprint()
+
+
 def recording_name(config: Any, name: str) -> str:
     """The recording name of a run: its choices, e.g. ``square/smc/payload_step/seed=0``.
 
@@ -203,6 +260,31 @@ def _column(descriptor: Any, array: pa.Array, per_row: int) -> rr.ComponentColum
     return rr.ComponentColumn(descriptor, _ArrowBatch(array), offsets=offsets)
 
 
+class _Times:
+    """A ready Arrow time column (the ``TimeColumnLike`` protocol of ``send_columns``)."""
+
+    def __init__(self, timeline: str, array: pa.Array) -> None:
+        self.timeline = timeline
+        self.array = array
+
+    def timeline_name(self) -> str:
+        return self.timeline
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+def _index(t_ns: np.ndarray, steps: np.ndarray) -> list[_Times]:
+    """The ``sim_time`` [ns, int64] and ``step`` [int64] columns of a batch of rows.
+
+    Exact nanoseconds: ``rr.TimeColumn`` truncates float seconds * 1e9 (0.003 s -> 2999999 ns).
+    """
+    return [
+        _Times(TIMELINE_TIME, pa.array(t_ns, type=pa.int64()).view(pa.duration("ns"))),
+        _Times(TIMELINE_STEP, pa.array(steps, type=pa.int64())),
+    ]
+
+
 def _scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
     """``rr.Scalars`` column from shape (rows, series): one batch of ``series`` scalars per row."""
     flat = pa.array(np.ascontiguousarray(values, dtype=np.float64).ravel(), type=pa.float64())
@@ -236,6 +318,39 @@ def _probe(host: str, port: int) -> str | None:
             return None
     except OSError as exc:
         return exc.strerror or type(exc).__name__
+
+
+@functools.lru_cache(maxsize=8)
+def _static_batches(object_length: float) -> list[tuple[str, list[Any]]]:
+    """The static styling of every entity, as component batches, built once per object length.
+
+    Series names and colours of the three time-series entities; view coordinates; colours
+    and radii of the arms, of the force arrows and of the followed paths; the object's box.
+    """
+
+    def batches(*archetypes: Any) -> list[Any]:
+        return [b for a in archetypes for b in a.as_component_batches()]
+
+    half = [0.5 * object_length, OBJECT_HALF_YZ, OBJECT_HALF_YZ]
+    return [
+        ("plots/joints", batches(rr.SeriesLines(names=JOINT_SERIES, colors=JOINT_SERIES_COLORS))),
+        ("plots/control", batches(rr.SeriesLines(names=CONTROL_SERIES, colors=CONTROL_SERIES_COLORS))),
+        ("plots/grasp", batches(rr.SeriesLines(names=GRASP_SERIES, colors=GRASP_SERIES_COLORS))),
+        ("world", batches(rr.ViewCoordinates.RIGHT_HAND_Z_UP)),
+        (
+            "world/arms",
+            batches(
+                rr.LineStrips3D.from_fields(colors=list(ARM_COLORS), radii=[0.008, 0.008]),
+                rr.Points3D.from_fields(colors=[ARM_COLORS[0]] * 4 + [ARM_COLORS[1]] * 4, radii=[0.014] * 8),
+            ),
+        ),
+        ("world/object", batches(rr.Boxes3D.from_fields(half_sizes=[half], colors=[OBJECT_COLOR], fill_mode="solid"))),
+        ("world/forces", batches(rr.Arrows3D.from_fields(colors=list(ARM_COLORS), radii=[0.003, 0.003]))),
+        (
+            "world/path/followed",
+            batches(rr.LineStrips3D.from_fields(colors=[*ARM_COLORS, OBJECT_COLOR], radii=[0.002] * 3)),
+        ),
+    ]
 
 
 class RerunSink:
@@ -275,6 +390,8 @@ class RerunSink:
         self._gather = np.array([col[c] for c in raw])  # every column the time series need, in one pass
         self._obj_cols = [col["obj_x"], col["obj_y"], col["obj_z"]]
         self._rows_sent = 0
+        self._rows_seen = 0
+        self._rows_total = int(round(config.sim.duration / self._dt)) + 1  # rows of a run that is not cut short
         self._pending: np.ndarray | None = None  # a short piece held back for the next batch
         self._static_paths = False
         frames = int(round(config.sim.duration / self._dt)) // self._every + 1
@@ -296,7 +413,7 @@ class RerunSink:
 
     def _attach(self, rec: rr.RecordingStream, cfg: RerunConfig, run_dir: Path) -> bool:
         """Connect ``rec`` to its sink; False (after one warning) if there is none."""
-        bp = blueprint()
+        bp = default_blueprint()
         mode = cfg.mode
         if mode == "spawn":
             if not _has_display():
@@ -340,47 +457,27 @@ class RerunSink:
 
     def _log_static(self, rec: rr.RecordingStream) -> None:
         """Series names and colours; fixed sizes and colours of the 3D scene."""
-        for entity, names, colors in (
-            ("plots/joints", JOINT_SERIES, JOINT_SERIES_COLORS),
-            ("plots/control", CONTROL_SERIES, CONTROL_SERIES_COLORS),
-            ("plots/grasp", GRASP_SERIES, GRASP_SERIES_COLORS),
-        ):
-            rec.log(entity, rr.SeriesLines(names=names, colors=colors), static=True)
-        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        rec.log(
-            "world/arms",
-            rr.LineStrips3D.from_fields(colors=list(ARM_COLORS), radii=[0.008, 0.008]),
-            rr.Points3D.from_fields(colors=[ARM_COLORS[0]] * 4 + [ARM_COLORS[1]] * 4, radii=[0.014] * 8),
-            static=True,
-        )
-        half = [0.5 * self._config.object.length, OBJECT_HALF_YZ, OBJECT_HALF_YZ]
-        rec.log(
-            "world/object",
-            rr.Boxes3D.from_fields(half_sizes=[half], colors=[OBJECT_COLOR], fill_mode="solid"),
-            static=True,
-        )
-        rec.log("world/forces", rr.Arrows3D.from_fields(colors=list(ARM_COLORS), radii=[0.003, 0.003]), static=True)
-        rec.log(
-            "world/path/followed",
-            rr.LineStrips3D.from_fields(colors=[*ARM_COLORS, OBJECT_COLOR], radii=[0.002] * 3),
-            static=True,
-        )
+        for entity, batches in _static_batches(float(self._config.object.length)):
+            rec.log(entity, batches, static=True)
 
     # ------------------------------------------------------------------ streaming
 
     def on_chunk(self, rows: np.ndarray) -> None:
         """Send the new rows (shape (n, len(COLUMNS))) as columns; never raises.
 
-        A piece shorter than a quarter of ``chunk_steps`` (typically the run's last
-        step) is held and sent with the next chunk or at :meth:`close`: each batch
-        costs about 13 ``send_columns`` calls whatever its length.
+        A piece shorter than a quarter of ``chunk_steps`` is held and sent with the next
+        chunk or at :meth:`close`, and so is the chunk before a short last piece (the run's
+        last step, 5001 = 5 x 1000 + 1): each batch costs 7 ``send_columns`` calls
+        whatever its length.
         """
         if self._rec is None or rows.shape[0] == 0:
             return
+        self._rows_seen += rows.shape[0]
         if self._pending is not None:
             rows = np.concatenate([self._pending, rows])
             self._pending = None
-        if 4 * rows.shape[0] < self.cfg.chunk_steps:
+        left = self._rows_total - self._rows_seen  # rows still to come if the run goes to its end
+        if 4 * rows.shape[0] < self.cfg.chunk_steps or 0 < 4 * left < self.cfg.chunk_steps:
             self._pending = rows.copy()
             return
         try:
@@ -392,9 +489,8 @@ class RerunSink:
         col = self._col
         t = rows[:, col["t"]]
         steps = np.rint(t / self._dt).astype(np.int64)
-        # Exact nanoseconds: TimeColumn truncates float seconds * 1e9 (0.003 s -> 2999999 ns).
-        t_ns = np.rint(t * 1e9).astype(np.int64).astype("timedelta64[ns]")
-        index = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns), rr.TimeColumn(TIMELINE_STEP, sequence=steps)]
+        t_ns = np.rint(t * 1e9).astype(np.int64)
+        index = _index(t_ns, steps)
         n = rows.shape[0]
         sub = rows[:, self._gather]  # (n, 38), see __init__ for the order
         rec.send_columns("plots/joints", index, _scalars(sub[:, :18]))
@@ -439,7 +535,7 @@ class RerunSink:
         """Frames of the 3D scene at the given rows (already subsampled)."""
         col = self._col
         m = rows.shape[0]
-        index = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns), rr.TimeColumn(TIMELINE_STEP, sequence=steps)]
+        index = _index(t_ns, steps)
         pts = self._arm_points(rows)  # (m, 2, 4, 3)
         joints = _vec3(pts.reshape(8 * m, 3))
         strips = pa.ListArray.from_arrays(np.arange(0, 8 * m + 1, 4, dtype=np.int32), joints, type=_STRIP)
@@ -466,7 +562,7 @@ class RerunSink:
         self._frames = k
         points = _vec3(self._trace[:, :k].reshape(3 * k, 3))
         strips = pa.ListArray.from_arrays(np.array([0, k, 2 * k, 3 * k], dtype=np.int32), points, type=_STRIP)
-        last = [rr.TimeColumn(TIMELINE_TIME, duration=t_ns[-1:]), rr.TimeColumn(TIMELINE_STEP, sequence=steps[-1:])]
+        last = _index(t_ns[-1:], steps[-1:])
         rec.send_columns("world/path/followed", last, [_column(_STRIPS, strips, 3)])
 
     def _log_desired(self, rec: rr.RecordingStream, first: np.ndarray) -> None:
@@ -508,7 +604,7 @@ class RerunSink:
             if self._pending is not None:
                 self._send(rec, self._pending)
                 self._pending = None
-            elif result is not None and self._rows_sent == 0 and len(result.data):
+            elif result is not None and self._rows_seen == 0 and len(result.data):
                 self._send(rec, result.data)
             if result is not None:
                 t_end = result.fail_time if result.fail_time is not None else (result.t[-1] if len(result.t) else 0.0)
