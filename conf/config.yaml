@@ -16,7 +16,7 @@ defaults:
   - noise: none
   - uncertainty: none
   - sim: default
-  - rerun: "off"
+  - rerun: save
   - _self_
 
 out_root: results  # every run writes <out_root>/<study>/<run name>/

@@ -13,8 +13,8 @@ description: |
 # The batched path (dualarm.batch.load_study) reads the same lines; it sweeps only controller and
 # sim.seed, and every sweep must use the same seeds.
 sweeps:
-  noise: path=circle controller=smc,pd noise=encoder sim.seed=range(0,100)
-  payload_step: path=circle controller=smc,pd noise=encoder disturbance=payload_step sim.seed=range(0,100)
+  noise: path=circle controller=smc,pd noise=encoder sim.seed=range(0,100) rerun=off
+  payload_step: path=circle controller=smc,pd noise=encoder disturbance=payload_step sim.seed=range(0,100) rerun=off
 # Options of the batched path only.
 batch:
   block_size: 25  # seeds per block: one Parquet file per (controller, scenario, block of seeds)
