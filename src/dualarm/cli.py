@@ -308,6 +308,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             _fail(str(exc))
     if not args.multirun or informative or args.cfg:
         _launch(argv)
+        _hold_servers()
         return
     ledger = Ledger.create(total=len(jobs) if not custom else None, root=Path(_out_dir(jobs)) / LOGS)
     t0 = time.perf_counter()
@@ -319,7 +320,31 @@ def main(argv: Sequence[str] | None = None) -> None:
     finally:
         outcomes = _print_summary(ledger, time.perf_counter() - t0, _out_dir(jobs))
         ledger.remove()
+    _hold_servers()
     raise SystemExit(_exit_code(outcomes))
+
+
+def _hold_servers() -> None:
+    """With ``rerun=serve``, keep this process's gRPC servers up until Ctrl-C.
+
+    The servers live in this process and keep every run's data for late viewers; without
+    this wait they would stop as soon as the last run ended. Only on a terminal: a
+    command without one (a script, CI) returns at once, saying so in one line.
+    """
+    sink = sys.modules.get("dualarm.sinks.rerun")
+    urls = sink.served_urls() if sink is not None else []
+    if not urls:
+        return
+    if not sys.stdin.isatty():
+        print(f"dualarm: the Rerun server at {', '.join(urls)} stops with this process (no terminal to wait on)")
+        return
+    print(f"dualarm: serving the recordings at {', '.join(urls)}; connect with `rerun --connect {urls[0]}`.")
+    print("dualarm: press Ctrl-C to stop the server.")
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        print("dualarm: server stopped")
 
 
 # --------------------------------------------------------------------------- studies
