@@ -48,8 +48,8 @@ from dualarm import Config, kernel
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import dualarm_mujoco  # noqa: E402  (the benchmark's sibling module)
 
-# dualarm.simulate the module (the package re-exports the function of the same name).
-_sim = importlib.import_module("dualarm.simulate")
+# dualarm.simulation, the module behind dualarm.simulate().
+_sim = importlib.import_module("dualarm.simulation")
 
 # Targets of issue 2 ("Speed"); reported against, never tuned to.
 TARGET_US_PER_STEP = 2.0  # [us] per 1 ms control step, default config

@@ -71,7 +71,7 @@ JOINT_NAMES = [f"q{i}{j}" for i in (1, 2) for j in (1, 2, 3)] + ["obj_x", "obj_y
 
 
 def grasp_damping(config: Config) -> tuple[float, float]:
-    """Contact damping (c_e, c_t) [N s/m] as dualarm sets it (``dualarm.simulate._pack``)."""
+    """Contact damping (c_e, c_t) [N s/m] as dualarm sets it (``dualarm.simulation._pack``)."""
     obj, m_o = config.object, config.payload.mass
     return obj.zeta * math.sqrt(2.0 * obj.k_e * m_o), obj.zeta * math.sqrt(2.0 * obj.k_t * m_o)
 

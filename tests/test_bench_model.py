@@ -26,7 +26,7 @@ from dualarm.model import arm as armmod  # noqa: E402
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 sys.path.insert(0, str(BENCH))
 dualarm_mujoco = importlib.import_module("dualarm_mujoco")
-_sim = importlib.import_module("dualarm.simulate")
+_sim = importlib.import_module("dualarm.simulation")
 
 
 def _start_state(cfg: Config) -> np.ndarray:

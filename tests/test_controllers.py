@@ -10,7 +10,7 @@ import pytest
 
 from dualarm import ArmConfig, Config, kernel
 from dualarm.model import arm as armmod
-from dualarm.simulate import _pack
+from dualarm.simulation import _pack
 
 RNG = np.random.default_rng(7)
 # Both sides compute the same sums in a different order; torques are O(10) N m, so

@@ -10,7 +10,7 @@ import pytest
 import dualarm
 from dualarm import io
 from dualarm.config import Config
-from dualarm.simulate import COLUMNS, simulate
+from dualarm.simulation import COLUMNS, simulate
 
 SHORT = dict(duration=0.05)  # 51 control steps: enough rows to check the scheme, fast
 

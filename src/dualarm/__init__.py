@@ -23,7 +23,7 @@ from dualarm.config import (
     UncertaintyConfig,
 )
 from dualarm.model.arm import KinematicsError
-from dualarm.simulate import COLUMNS, SimResult, simulate
+from dualarm.simulation import COLUMNS, SimResult, simulate
 
 try:
     __version__ = version("dualarm")

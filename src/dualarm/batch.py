@@ -30,7 +30,7 @@ Each row of the metrics dataset is one run: its choices (the partition columns a
 restored from the path), ``scenario``, ``seed``, ``run_id``, ``config_hash``, every
 metric of :mod:`dualarm.metrics`, ``wall_time`` [s], ``block_id`` and ``config`` (the
 run's resolved configuration as JSON). The time-series dataset has the column scheme
-of :mod:`dualarm.simulate` plus ``run_id``, ``seed`` and ``scenario``.
+of :mod:`dualarm.simulation` plus ``run_id``, ``seed`` and ``scenario``.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ import pyarrow.parquet as pq
 from dualarm.config import Config, ConfigError
 from dualarm.io import META_CONFIG, META_PREFIX, ResultsError, config_hash, read_metrics, write_table_atomic
 from dualarm.model.arm import KinematicsError
-from dualarm.simulate import simulate
+from dualarm.simulation import simulate
 
 METRICS_DIR = "metrics"
 TRACES_DIR = "traces"

@@ -3,7 +3,7 @@
 A run folder holds:
 
 - ``timeseries.parquet``: one row per control step, the column scheme of
-  :mod:`dualarm.simulate`;
+  :mod:`dualarm.simulation`;
 - ``metrics.parquet``: one row, the run's choices (path, controller, disturbance, noise,
   payload, uncertainty, object, seed) beside every metric of :mod:`dualarm.metrics`,
   plus ``run_id``, ``config_hash``, ``status`` and ``reason``.
@@ -99,7 +99,7 @@ def write_table_atomic(
 
 
 def timeseries_table(result: Any) -> pa.Table:
-    """The time series of a :class:`~dualarm.simulate.SimResult` as an Arrow table.
+    """The time series of a :class:`~dualarm.simulation.SimResult` as an Arrow table.
 
     Built straight from ``result.data`` (one contiguous copy, no pandas), with the
     column names of ``result.columns``; equal to ``pa.Table.from_pandas(result.to_pandas())``.
@@ -109,7 +109,7 @@ def timeseries_table(result: Any) -> pa.Table:
 
 
 def metrics_row(result: Any, run_id: str) -> pd.DataFrame:
-    """The one-row metrics table of a :class:`~dualarm.simulate.SimResult`."""
+    """The one-row metrics table of a :class:`~dualarm.simulation.SimResult`."""
     row: dict[str, Any] = dict(result.config.choices)
     row["seed"] = int(result.config.sim.seed)
     row["run_id"] = run_id

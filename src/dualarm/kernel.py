@@ -15,7 +15,7 @@ faces ``f1,2 = p_o -/+ (L/2) x``. Normal force ``max(0, k_e d + c_e dd)`` while 
 tangential spring and damper (k_t, c_t) between end-effector and face in y, z while
 d > 0. ``F_i`` is the force arm i applies to the object; the arm feels ``-J^T F_i``.
 
-Kernel parameter vectors (packed by :mod:`dualarm.simulate`):
+Kernel parameter vectors (packed by :mod:`dualarm.simulation`):
 
 - ``P``, ``Ph``: plant and controller arm parameters (see :func:`dualarm.model.arm.arm_params`).
 - ``W``: ``[bx1, bx2, L, k_e, c_e, k_t, c_t, B1, B2, B3]``: base x positions [m],
@@ -60,7 +60,7 @@ NONFINITE = 3
 CROSSED = 4  # d1 + d2 >= L: the end-effectors have passed through the object
 
 # Columns written by run(), one row per control step. The package-wide column scheme
-# (dualarm.simulate.COLUMNS) starts with these.
+# (dualarm.simulation.COLUMNS) starts with these.
 KERNEL_COLUMNS = (
     ["t"]
     + [f"q{i}{j}" for i in (1, 2) for j in (1, 2, 3)]

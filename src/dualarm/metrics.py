@@ -1,6 +1,6 @@
 """Metrics of one run, computed from its time series alone (MODEL §8).
 
-Everything here takes a DataFrame with the column scheme of :mod:`dualarm.simulate`,
+Everything here takes a DataFrame with the column scheme of :mod:`dualarm.simulation`,
 so the report can recompute any metric from a Parquet file without simulating.
 
 Names and units of the metrics (``ij`` = arm i, joint j, e.g. ``ise11``):

@@ -34,7 +34,7 @@ from typing import Any
 
 from dualarm.config import Config
 from dualarm.io import METRICS, config_hash, is_complete, write_run
-from dualarm.simulate import simulate
+from dualarm.simulation import simulate
 from dualarm.sinks import RerunConfig, make_sink
 
 #: Top-level keys that choose where or how a run is written, not what is simulated:
@@ -128,7 +128,7 @@ def check_reachable(config: Config) -> None:
     Computes the joint references over the whole run, as :func:`dualarm.simulate` does
     before its first step (a few milliseconds).
     """
-    from dualarm.simulate import reference  # the reference that simulate() computes first
+    from dualarm.simulation import reference  # the reference that simulate() computes first
 
     reference(config)
 

@@ -371,7 +371,7 @@ class RerunSink:
     """
 
     def __init__(self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> None:
-        from dualarm.simulate import COLUMNS
+        from dualarm.simulation import COLUMNS
 
         self.chunk_steps: int | None = cfg.chunk_steps
         self.cfg = cfg
