@@ -85,7 +85,7 @@ class DualarmKernel:
         t = np.arange(n) * cfg.sim.dt
         self.cfg = cfg
         self.n = n
-        self.ref = _sim._reference(cfg, t)
+        self.ref = _sim.reference(cfg, t)
         self.packed = _sim._pack(cfg)
         self.x0 = _sim._initial_state(cfg, self.ref)
         self.m_obj, self.fext = _sim._disturbances(cfg, t)
@@ -127,7 +127,7 @@ class MujocoPeer:
         self.segments = [seg] * (steps // seg) + ([steps % seg] if steps % seg else [])
         self.model = dualarm_mujoco.build_model(cfg)
         self.data = mujoco.MjData(self.model)
-        x0 = _sim._initial_state(cfg, _sim._reference(cfg, np.zeros(1)))
+        x0 = _sim._initial_state(cfg, _sim.reference(cfg, np.zeros(1)))
         dualarm_mujoco.set_state(self.model, self.data, x0)
         self.u = dualarm_mujoco.holding_ctrl(self.model, self.data)
         self.data.ctrl[:] = self.u

@@ -31,7 +31,7 @@ _sim = importlib.import_module("dualarm.simulation")
 
 def _start_state(cfg: Config) -> np.ndarray:
     """dualarm's initial state (arms at the path start, object held in equilibrium), shape (18,)."""
-    return _sim._initial_state(cfg, _sim._reference(cfg, np.zeros(1)))
+    return _sim._initial_state(cfg, _sim.reference(cfg, np.zeros(1)))
 
 
 def _perturbed_states(cfg: Config, n: int, seed: int) -> list[np.ndarray]:

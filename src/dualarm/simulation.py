@@ -369,9 +369,6 @@ def simulate(
     return res
 
 
-_reference = reference  # the name the benchmarks use
-
-
 def replace_seed(cfg: Config, seed: int) -> Config:
     """Copy of ``cfg`` with another seed."""
     return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, seed=seed))
