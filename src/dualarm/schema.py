@@ -17,60 +17,49 @@ themselves stay frozen, and ``to_object`` still builds and validates them).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+import typing
+from dataclasses import field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from dualarm.config import (
-    ArmConfig,
-    Config,
-    ControllerConfig,
-    DisturbanceConfig,
-    NoiseConfig,
-    ObjectConfig,
-    PathConfig,
-    PayloadConfig,
-    SimSettings,
-    UncertaintyConfig,
-)
+from dualarm.config import Config
 from dualarm.sinks import RerunConfig
 
 SCHEMA_NAME = "dualarm_schema"
 
 #: Config groups of :class:`dualarm.config.Config` (one folder each in ``conf/``).
-GROUPS = ("arm", "object", "payload", "path", "controller", "disturbance", "noise", "uncertainty", "sim")
+GROUPS = tuple(f.name for f in dataclasses.fields(Config))
 
 
-@dataclass
-class AppConfig:
-    """Everything the ``dualarm`` command composes: one option per group plus the run settings.
+def _config(self: Any) -> Config:
+    """The simulation part, as the :class:`dualarm.config.Config` that ``simulate`` takes."""
+    return Config(**{g: getattr(self, g) for g in GROUPS})
 
-    ``out_root``: folder under which results go (``<out_root>/<study>/<run name>/``);
-    ``study``: the study folder (``runs`` for ad-hoc runs); ``force``: re-run runs that
-    are already complete; ``timeseries``: also write ``timeseries.parquet``.
-    """
 
-    arm: ArmConfig = field(default_factory=ArmConfig)
-    object: ObjectConfig = field(default_factory=ObjectConfig)
-    payload: PayloadConfig = field(default_factory=PayloadConfig)
-    path: PathConfig = field(default_factory=PathConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
-    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
-    noise: NoiseConfig = field(default_factory=NoiseConfig)
-    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
-    sim: SimSettings = field(default_factory=SimSettings)
-    rerun: RerunConfig = field(default_factory=RerunConfig)
-    out_root: str = "results"
-    study: str = "runs"
-    force: bool = False
-    timeseries: bool = True
+_GROUP_TYPES = typing.get_type_hints(Config)
 
-    @property
-    def config(self) -> Config:
-        """The simulation part, as the :class:`dualarm.config.Config` that ``simulate`` takes."""
-        return Config(**{g: getattr(self, g) for g in GROUPS})
+#: Everything the ``dualarm`` command composes: one option per group plus the run settings.
+#: The groups are taken from :class:`dualarm.config.Config`, so a group added there is in
+#: the schema too.
+AppConfig = dataclasses.make_dataclass(
+    "AppConfig",
+    [(g, _GROUP_TYPES[g], field(default_factory=_GROUP_TYPES[g])) for g in GROUPS]
+    + [
+        ("rerun", RerunConfig, field(default_factory=RerunConfig)),
+        ("out_root", str, "results"),  # results go to <out_root>/<study>/<run name>/
+        ("study", str, "runs"),  # the study folder (runs for ad-hoc runs)
+        ("force", bool, False),  # re-run runs that are already complete
+        ("timeseries", bool, True),  # also write timeseries.parquet
+    ],
+    namespace={
+        "__module__": __name__,
+        "__doc__": "Everything the ``dualarm`` command composes: one option per group plus the run settings.",
+        "config": property(_config),
+    },
+)
 
 
 def _writable(node: Any) -> None:
