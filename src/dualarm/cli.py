@@ -310,18 +310,30 @@ def main(argv: Sequence[str] | None = None) -> None:
         _launch(argv)
         _hold_servers()
         return
-    ledger = Ledger.create(total=len(jobs) if not custom else None, root=Path(_out_dir(jobs)) / LOGS)
-    t0 = time.perf_counter()
-    try:
-        _launch(argv)
-    except KeyboardInterrupt:
-        print("dualarm: interrupted; the same command resumes the sweep (complete runs are skipped)", file=sys.stderr)
-        raise SystemExit(130) from None
-    finally:
-        outcomes = _print_summary(ledger, time.perf_counter() - t0, _out_dir(jobs))
-        ledger.remove()
+    where = _out_dir(jobs)
+    outcomes = _run_sweeps([argv], total=len(jobs) if not custom else None, where=where, prog="dualarm")
     _hold_servers()
     raise SystemExit(_exit_code(outcomes))
+
+
+def _run_sweeps(launches: Sequence[list[str]], total: int | None, where: str, prog: str) -> list[Outcome]:
+    """Launch Hydra multiruns one after the other; print the summary from the ledger.
+
+    The summary is printed even when a job fails or the user interrupts (Hydra's
+    ``on_multirun_end`` is not called then); Ctrl-C exits 130 after it.
+    """
+    ledger = Ledger.create(total=total, root=Path(where) / LOGS)
+    t0 = time.perf_counter()
+    try:
+        for argv in launches:
+            _launch(argv)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
+        raise SystemExit(130) from None
+    finally:
+        outcomes = _print_summary(ledger, time.perf_counter() - t0, where)
+        ledger.remove()
+    return outcomes
 
 
 def _hold_servers() -> None:
@@ -443,17 +455,9 @@ def study_main(argv: Sequence[str] | None = None) -> None:
         for block, ovs in plan.items():
             print(f"  {block}: {len(jobs[block])} jobs: dualarm -m {' '.join(shlex.quote(o) for o in ovs)}")
         return
-    ledger = Ledger.create(total=total, root=study_dir / LOGS)
-    t0 = time.perf_counter()
-    try:
-        for ovs in plan.values():
-            _launch(["-m", *ovs])
-    except KeyboardInterrupt:
-        print("dualarm-study: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
-        raise SystemExit(130) from None
-    finally:
-        outcomes = _print_summary(ledger, time.perf_counter() - t0, str(study_dir))
-        ledger.remove()
+    outcomes = _run_sweeps(
+        [["-m", *ovs] for ovs in plan.values()], total=total, where=str(study_dir), prog="dualarm-study"
+    )
     if not args.no_report:
         _build_report(study_dir)
     raise SystemExit(_exit_code(outcomes))
