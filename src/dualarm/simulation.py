@@ -26,7 +26,6 @@ Column scheme of the result (one row per control step, ``t`` in seconds):
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -158,11 +157,7 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
         try:
             qi = armmod.ik(rel, arm)
         except KinematicsError as exc:
-            bad = np.abs(
-                (np.hypot(np.hypot(rel[:, 0], rel[:, 1]), rel[:, 2] - arm.l1) ** 2 - arm.l2**2 - arm.l3**2)
-                / (2 * arm.l2 * arm.l3)
-            )
-            k = int(np.argmax(bad > 1.0))
+            k = exc.index[0]  # the first unreachable instant
             raise KinematicsError(
                 f"arm {idx + 1}: target {np.round(pe[k], 4).tolist()} m at t = {t[k]:.3f} s is out of reach ({exc})"
             ) from None
@@ -367,8 +362,3 @@ def simulate(
     )
     res.metrics = compute(res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time)
     return res
-
-
-def replace_seed(cfg: Config, seed: int) -> Config:
-    """Copy of ``cfg`` with another seed."""
-    return dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, seed=seed))

@@ -46,7 +46,15 @@ N_ARM_PARAMS = 8
 
 
 class KinematicsError(ValueError):
-    """A target point is out of reach, or too close to a singular configuration."""
+    """A target point is out of reach, or too close to a singular configuration.
+
+    ``index`` is the position, in the batch of targets, of the first bad one (``()``
+    for a single target, ``None`` when not known).
+    """
+
+    def __init__(self, message: str, index: tuple[int, ...] | None = None) -> None:
+        super().__init__(message)
+        self.index = index
 
 
 def arm_params(arm: ArmConfig, gravity: float = 9.81, mass_scale: float = 1.0) -> np.ndarray:
@@ -351,7 +359,8 @@ def ik(p: np.ndarray, arm: ArmConfig | None = None, elbow: int | None = None) ->
         raise KinematicsError(
             f"point {np.round(p[idx], 4).tolist()} m (relative to the base) is out of reach: "
             f"its distance from the shoulder is {dist:.4f} m, outside "
-            f"[{abs(arm.l2 - arm.l3):.3f}, {arm.l2 + arm.l3:.3f}] m"
+            f"[{abs(arm.l2 - arm.l3):.3f}, {arm.l2 + arm.l3:.3f}] m",
+            index=tuple(int(i) for i in idx),
         )
     q1 = np.arctan2(y, x)
     q3 = np.arctan2(sigma * np.sqrt(1.0 - D**2), D)
