@@ -2,32 +2,35 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_rerun.py                 # everything (about 2 minutes)
+    python benchmarks/bench_rerun.py                 # everything (about 4 minutes)
     python benchmarks/bench_rerun.py --repeats 5     # quicker in-process figures
     python benchmarks/bench_rerun.py --no-cli        # in-process figures only
 
+``save`` is measured with both writers: ``rerun.writer=process`` (the default: a helper
+process does Rerun's work) and ``rerun.writer=inline`` (in the run's own process).
 Every figure is a median over repeats in which the ``off`` and ``save`` measurements
-are interleaved, so that the load of a shared machine hits both alike (warm-ups are
-dropped). Four measurements:
+are interleaved (in a new random order every repeat), so that the load of a shared
+machine hits them alike (warm-ups, which include starting the helper, are dropped); the
+verdict on the target uses the median of the per-repeat ratios. Four measurements:
 
 1. **The run** (the issue's figure): :func:`dualarm.runner.run_one` of ``Config()`` into
    a temporary folder, i.e. what one ``dualarm`` run does once Python, Hydra and the
-   compiled kernel are loaded: reachability check, sink, ``simulate``, ``sink.close``,
-   Parquet time series and metrics. With ``save`` this also writes ``recording.rrd``
-   (time series at every control step, 3D scene every 20 ms, blueprint) as the run goes.
-2. **The simulation alone**: ``make_sink`` + ``simulate`` + ``sink.close``, no Parquet:
-   Rerun's fixed cost per recording (file, blueprint, footer) and per batch, in ms.
-3. **The whole command as a user runs it**: ``dualarm rerun=off`` and ``dualarm
-   rerun=save`` (``out_root=<tmp> force=true``) as subprocesses, wall clock; this
-   includes Python start-up, Hydra, loading the compiled kernel and, for ``save``,
-   ``import rerun`` (about 0.25-0.3 s here).
-4. **One job of a sweep**: ``dualarm -m sim.seed=0,...,N-1 rerun=off|save`` (Hydra's
-   basic launcher, one process) against the same with one job; the per-job time is
+   compiled kernel are loaded: reachability check, sink, ``simulate``, Parquet time
+   series and metrics, ``sink.close`` (which waits until ``recording.rrd`` is complete:
+   time series at every control step, 3D scene every 20 ms, blueprint).
+2. **The simulation alone**: ``make_sink`` + ``simulate`` + ``sink.close``, no Parquet.
+3. **The whole command as a user runs it**: ``dualarm rerun=off``, ``dualarm`` (save)
+   and ``dualarm rerun.writer=inline`` (``out_root=<tmp> force=true``) as subprocesses,
+   wall clock; this includes Python start-up, Hydra, loading the compiled kernel and,
+   for ``save``, ``import rerun`` (about 0.3 s: in the helper with ``process``).
+4. **One job of a sweep**: ``dualarm -m sim.seed=0,...,N-1`` per mode (Hydra's basic
+   launcher, one process) against the same with one job; the per-job time is
    ``(T(N jobs) - T(1 job)) / (N - 1)``, so start-up and ``import rerun`` cancel out.
 
-For (1) and (2) it prints the CPU time of the whole process per run too (all threads:
-Rerun encodes, compresses and writes in a background thread). The target (issue 4) is
-a wall-clock ratio below 1.25 for (1).
+For (1) and (2) it prints the CPU time per run too: this process's (all threads) plus,
+with ``writer=process``, the helper's (from ``/proc``, Linux): a helper takes Rerun's
+work off the run's critical path, not off the machine. The target (issue 4) is a
+wall-clock ratio below 1.25 for (1).
 """
 
 from __future__ import annotations
@@ -46,37 +49,63 @@ import numpy as np
 
 from dualarm import Config, simulate
 from dualarm.runner import run_one
-from dualarm.sinks import RerunConfig, make_sink
+from dualarm.sinks import RerunConfig, make_sink, writer
 
 TARGET = 1.25  # issue 4: save costs less than 25 % over off on the default 5 s run
 DUALARM = Path(sys.executable).with_name("dualarm")  # the console script of this environment
+MODES = {
+    "off": RerunConfig(mode="off"),
+    "save": RerunConfig(mode="save"),  # writer=process
+    "save inline": RerunConfig(mode="save", writer="inline"),
+}
+CLI_ARGS = {"off": ["rerun=off"], "save": [], "save inline": ["rerun.writer=inline"]}
+
+
+def _helper_cpu() -> float:
+    """CPU time [s] of the writer helper process so far (0 if none, or not on Linux)."""
+    w = writer._writer
+    if w is None or not w.alive():
+        return 0.0
+    try:
+        fields = Path(f"/proc/{w.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def _timed(fn: Callable[[], object]) -> tuple[float, float]:
-    w, c = time.perf_counter(), time.process_time()
+    w, c = time.perf_counter(), time.process_time() + _helper_cpu()
     fn()
-    return time.perf_counter() - w, time.process_time() - c
+    return time.perf_counter() - w, time.process_time() + _helper_cpu() - c
 
 
 def measure(repeats: int, root: Path) -> dict[str, dict[str, np.ndarray]]:
     cfg = Config()
-    modes = {"off": RerunConfig(mode="off"), "save": RerunConfig(mode="save")}
-    out: dict[str, dict[str, list]] = {"run": {m: [] for m in modes}, "simulate": {m: [] for m in modes}}
+    out: dict[str, dict[str, list]] = {"run": {m: [] for m in MODES}, "simulate": {m: [] for m in MODES}}
 
     def whole(mode: str, k: int) -> None:
-        run_one(cfg, root / "run", name=f"{mode}{k}", rerun=modes[mode], force=True)
+        run_one(cfg, root / "run", name=f"{mode}{k}".replace(" ", "_"), rerun=MODES[mode], force=True)
 
     def sim_only(mode: str, k: int) -> None:
-        sink = make_sink(modes[mode], root / "sim" / f"{mode}{k}", f"{mode}{k}", "circle/smc/none/seed=0", cfg)
+        sink = make_sink(MODES[mode], root / "sim" / f"{mode}{k}", f"{mode}{k}", "circle/smc/none/seed=0", cfg)
         sink.close(simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps))
 
-    for k in range(repeats + 1):  # k = 0: warm-up (numba cache load, Rerun start-up)
+    rng = np.random.default_rng(0)
+    for k in range(repeats + 1):  # k = 0: warm-up (numba cache load, helper start, Rerun start-up)
         for what, fn in (("run", whole), ("simulate", sim_only)):
-            for mode in modes:
+            # A new order every repeat: what one mode leaves behind (Rerun's threads closing a
+            # file, freed memory) must not always slow down the same other mode.
+            for mode in rng.permutation(list(MODES)):
                 t = _timed(lambda: fn(mode, k))  # noqa: B023 - called at once
                 if k > 0:
                     out[what][mode].append(t)
     return {what: {m: np.array(v) for m, v in d.items()} for what, d in out.items()}
+
+
+def paired_ratio(save: np.ndarray, off: np.ndarray) -> tuple[float, float, float]:
+    """Median and quartiles of the per-repeat ratios save / off (each pair measured back to back)."""
+    q1, med, q3 = np.percentile(save / off, [25, 50, 75])
+    return float(med), float(q1), float(q3)
 
 
 def _command(args: list[str]) -> float:
@@ -92,11 +121,11 @@ def _command(args: list[str]) -> float:
 
 
 def measure_cli(repeats: int, root: Path) -> dict[str, np.ndarray]:
-    """Wall time [s] of ``dualarm rerun=<mode>`` per mode, ``repeats`` interleaved runs after one warm-up each."""
-    out: dict[str, list[float]] = {"off": [], "save": []}
+    """Wall time [s] of the whole ``dualarm`` command per mode, ``repeats`` interleaved runs after a warm-up."""
+    out: dict[str, list[float]] = {m: [] for m in MODES}
     for k in range(repeats + 1):
         for mode in out:
-            wall = _command([f"rerun={mode}", f"out_root={root / 'cli'}", "force=true"])
+            wall = _command([*CLI_ARGS[mode], f"out_root={root / 'cli'}", "force=true"])
             if k > 0:
                 out[mode].append(wall)
     return {m: np.array(v) for m, v in out.items()}
@@ -104,58 +133,61 @@ def measure_cli(repeats: int, root: Path) -> dict[str, np.ndarray]:
 
 def measure_sweep(jobs: int, repeats: int, root: Path) -> dict[str, np.ndarray]:
     """Per-job wall time [s] in a Hydra multirun of ``jobs`` jobs, per mode: (T(jobs) - T(1)) / (jobs - 1)."""
-    out: dict[str, list[float]] = {"off": [], "save": []}
+    out: dict[str, list[float]] = {m: [] for m in MODES}
     for k in range(repeats):
         for mode in out:
             walls = []
             for n in (jobs, 1):
                 seeds = ",".join(str(i) for i in range(n))
-                walls.append(
-                    _command(["-m", f"sim.seed={seeds}", f"rerun={mode}", f"out_root={root / f'sweep{k}{mode}{n}'}"])
-                )
+                where = root / f"sweep{k}{mode}{n}".replace(" ", "_")
+                walls.append(_command(["-m", f"sim.seed={seeds}", *CLI_ARGS[mode], f"out_root={where}"]))
             out[mode].append((walls[0] - walls[1]) / (jobs - 1))
     return {m: np.array(v) for m, v in out.items()}
 
 
+def _line(label: str, off: float, other: dict[str, float], unit: str, note: str = "") -> str:
+    parts = [f"{label:25s} off {off:7.1f} {unit}"]
+    for mode, value in other.items():
+        parts.append(f"{mode} {value:7.1f} {unit} (ratio {value / off:.2f}, {100 * (value / off - 1):+.0f} %)")
+    return "  ".join(parts) + (f"  {note}" if note else "")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=15, help="in-process repeats of (1) and (2)")
+    parser.add_argument("--repeats", type=int, default=30, help="in-process repeats of (1) and (2)")
     parser.add_argument("--cli-repeats", type=int, default=7, help="repeats of the whole command (3)")
     parser.add_argument("--sweep-jobs", type=int, default=20, help="jobs of the multirun (4)")
     parser.add_argument("--sweep-repeats", type=int, default=3, help="repeats of the multirun pair (4)")
     parser.add_argument("--no-cli", action="store_true", help="skip (3) and (4), which start subprocesses")
     args = parser.parse_args()
     root = Path(tempfile.mkdtemp(prefix="bench-rerun-"))
+    saves = [m for m in MODES if m != "off"]
     try:
         res = measure(args.repeats, root)
         rrd = next((root / "run").glob("save*/recording.rrd"))
-        print(f"default 5 s run (Config()), {args.repeats} interleaved repeats, medians")
+        print(f"default 5 s run (Config()), {args.repeats} interleaved repeats, medians; save = rerun.writer=process")
         for what, label in (("run", "run_one (sim + Parquet)"), ("simulate", "simulate + sink only")):
-            off, save = (np.median(res[what][m], axis=0) * 1e3 for m in ("off", "save"))
-            ratio = save[0] / off[0]
-            print(
-                f"{label:25s} off {off[0]:7.1f} ms  save {save[0]:7.1f} ms  ratio {ratio:.2f} "
-                f"(overhead {100 * (ratio - 1):+.0f} %)   CPU off {off[1]:.1f} ms, save {save[1]:.1f} ms"
-            )
-        ratio = np.median(res["run"]["save"][:, 0]) / np.median(res["run"]["off"][:, 0])
+            med = {m: np.median(res[what][m], axis=0) * 1e3 for m in MODES}
+            print(_line(label, med["off"][0], {m: med[m][0] for m in saves}, "ms"))
+            print(_line("  CPU, helper included", med["off"][1], {m: med[m][1] for m in saves}, "ms"))
         print(f"recording.rrd: {rrd.stat().st_size / 1e6:.2f} MB")
-        print(f"target: run ratio < {TARGET}: {'met' if ratio < TARGET else 'NOT met'}")
+        for mode in saves:
+            ratio, q1, q3 = paired_ratio(res["run"][mode][:, 0], res["run"]["off"][:, 0])
+            verdict = "met" if ratio < TARGET else "NOT met"
+            print(
+                f"run_one, median of the {args.repeats} paired ratios {mode}/off: {ratio:.2f} "
+                f"(quartiles {q1:.2f}-{q3:.2f}); target < {TARGET}: {verdict}"
+            )
         if args.no_cli:
             return
-        cli = measure_cli(args.cli_repeats, root)
-        off, save = (1e3 * np.median(cli[m]) for m in ("off", "save"))
-        print(
-            f"{'dualarm (whole command)':25s} off {off:7.0f} ms  save {save:7.0f} ms  ratio {save / off:.2f} "
-            f"(overhead {save - off:+.0f} ms; {args.cli_repeats} interleaved, "
-            "`dualarm rerun=<mode> out_root=<tmp> force=true`)"
-        )
-        sweep = measure_sweep(args.sweep_jobs, args.sweep_repeats, root)
-        off, save = (1e3 * np.median(sweep[m]) for m in ("off", "save"))
-        print(
-            f"{'one job of a sweep':25s} off {off:7.0f} ms  save {save:7.0f} ms  ratio {save / off:.2f} "
-            f"(overhead {save - off:+.0f} ms; `dualarm -m sim.seed=0,...,{args.sweep_jobs - 1} rerun=<mode>` minus a "
-            f"1-job sweep, / {args.sweep_jobs - 1}; {args.sweep_repeats} repeats)"
-        )
+        cli = {m: 1e3 * np.median(v) for m, v in measure_cli(args.cli_repeats, root).items()}
+        note = f"({args.cli_repeats} interleaved; `dualarm [rerun=off | rerun.writer=inline] out_root=<tmp> "
+        note += "force=true`)"
+        print(_line("dualarm (whole command)", cli["off"], {m: cli[m] for m in saves}, "ms", note))
+        sweep = {m: 1e3 * np.median(v) for m, v in measure_sweep(args.sweep_jobs, args.sweep_repeats, root).items()}
+        note = f"(`dualarm -m sim.seed=0,...,{args.sweep_jobs - 1}` minus a 1-job sweep, / {args.sweep_jobs - 1}; "
+        note += f"{args.sweep_repeats} repeats)"
+        print(_line("one job of a sweep", sweep["off"], {m: sweep[m] for m in saves}, "ms", note))
     finally:
         shutil.rmtree(root, ignore_errors=True)
 

@@ -243,6 +243,11 @@ def test_a_malformed_url_is_a_config_error_naming_the_key(url):
         RerunConfig(mode="connect", url=url)
 
 
+def test_an_unknown_writer_is_a_config_error_naming_the_key():
+    with pytest.raises(ConfigError, match="rerun.writer"):
+        RerunConfig(mode="save", writer="thread")
+
+
 @pytest.mark.parametrize("option", ["off", "save", "spawn", "connect", "serve"])
 def test_every_rerun_option_composes(option):
     """conf/rerun/<option>.yaml composes into a valid RerunConfig through the Hydra schema."""
@@ -354,7 +359,9 @@ def test_spawn_without_display_saves_instead(tmp_path, caplog, monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     cfg = Config().replace(sim=dict(duration=0.2))
     with caplog.at_level(logging.WARNING):
-        sink = make_sink(RerunConfig(mode="spawn"), tmp_path, "spawn-run", "x", cfg)
+        # inline: the display check runs where the sink is, and the helper of writer=process
+        # kept the environment it was started with
+        sink = make_sink(RerunConfig(mode="spawn", writer="inline"), tmp_path, "spawn-run", "x", cfg)
         sink.close(simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps))
     assert len([r for r in caplog.records if r.levelno >= logging.WARNING]) == 1
     assert sink.path == tmp_path / RRD_NAME

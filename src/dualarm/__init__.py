@@ -8,6 +8,7 @@ The public API needs no Hydra::
 """
 
 from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
 
 from dualarm.config import (
     ArmConfig,
@@ -22,8 +23,34 @@ from dualarm.config import (
     SimSettings,
     UncertaintyConfig,
 )
-from dualarm.model.arm import KinematicsError
-from dualarm.simulation import COLUMNS, SimResult, simulate
+
+if TYPE_CHECKING:
+    from dualarm.model.arm import KinematicsError
+    from dualarm.simulation import COLUMNS, SimResult, simulate
+
+# Imported on first use (PEP 562), so that a process that needs only the configuration or
+# the sinks (the Rerun writer process) does not load numba and the compiled kernel.
+_LAZY = {
+    "KinematicsError": "dualarm.model.arm",
+    "COLUMNS": "dualarm.simulation",
+    "SimResult": "dualarm.simulation",
+    "simulate": "dualarm.simulation",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'dualarm' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 try:
     __version__ = version("dualarm")

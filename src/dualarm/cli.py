@@ -301,6 +301,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
     jobs: list[list[str]] = [list(args.overrides)]
     if not informative and not custom:
+        if not args.multirun and not args.cfg and _uses_writer(args.overrides):
+            from dualarm.sinks import writer
+
+            writer.start()  # it imports rerun on another core while this process validates and starts the run
         try:
             jobs = expand(args.overrides, args.multirun)
             validate(jobs, check_values=not args.cfg)
@@ -324,6 +328,11 @@ def _run_sweeps(launches: Sequence[list[str]], total: int | None, where: str, pr
     """
     ledger = Ledger.create(total=total, root=Path(where) / LOGS)
     t0 = time.perf_counter()
+    in_process = [a for a in launches if not any(o.startswith("hydra/launcher=") for o in a)]  # basic launcher
+    if any(_uses_writer(a) for a in in_process):
+        from dualarm.sinks import writer
+
+        writer.start()  # the jobs of the basic launcher run in this process and share one helper
     try:
         for argv in launches:
             _launch(argv)
@@ -336,15 +345,31 @@ def _run_sweeps(launches: Sequence[list[str]], total: int | None, where: str, pr
     return outcomes
 
 
+def _uses_writer(overrides: Sequence[str]) -> bool:
+    """Whether runs with these overrides stream through the Rerun writer process.
+
+    Decided from the command line alone (the schema defaults are ``rerun=save`` and
+    ``rerun.writer=process``), so that the writer can start before Hydra composes the run;
+    a wrong guess costs an idle helper process, never a wrong run.
+    """
+    for override in overrides:
+        key, _, value = override.lstrip("+").partition("=")
+        if (key in ("rerun", "rerun.mode") and value == "off") or (key == "rerun.writer" and value != "process"):
+            return False
+    return True
+
+
 def _hold_servers() -> None:
     """With ``rerun=serve``, keep this process's gRPC servers up until Ctrl-C.
 
-    The servers live in this process and keep every run's data for late viewers; without
-    this wait they would stop as soon as the last run ended. Only on a terminal: a
+    The servers live in this process (or in its Rerun writer process) and keep every
+    run's data for late viewers; without this wait they would stop as soon as the last
+    run ended. Only on a terminal: a
     command without one (a script, CI) returns at once, saying so in one line.
     """
-    sink = sys.modules.get("dualarm.sinks.rerun")
-    urls = sink.served_urls() if sink is not None else []
+    from dualarm.sinks import served_urls
+
+    urls = served_urls()
     if not urls:
         return
     if not sys.stdin.isatty():

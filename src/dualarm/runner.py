@@ -188,9 +188,13 @@ def run_one(
     (run_dir / METRICS).unlink(missing_ok=True)
     run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:8]}"
     sink = make_sink(rerun or RerunConfig(), run_dir, run_id, name, config)
-    result = simulate(config, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
-    sink.close(result)
-    write_run(run_dir, result, run_id, extra_meta=dict(extra_meta or {}), timeseries=timeseries)
+    result = None
+    try:
+        result = simulate(config, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
+        sink.finish(result)  # Rerun's threads write the recording's tail while the Parquet files are written
+        write_run(run_dir, result, run_id, extra_meta=dict(extra_meta or {}), timeseries=timeseries)
+    finally:
+        sink.close(result)  # a recording is closed (footer written) even if the run raised
     return Outcome(name, str(run_dir), result.status, result.reason, time.perf_counter() - t0)
 
 

@@ -4,12 +4,19 @@ A sink is built per run by :func:`make_sink` from the ``rerun`` config group and
 driven by the runner::
 
     sink = make_sink(rerun_cfg, run_dir=..., run_id=..., name="circle/smc/none/seed=0", config=cfg)
-    result = simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
-    sink.close(result)
+    result = None
+    try:
+        result = simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
+        sink.finish(result)  # the last rows and how the run ended; does not wait
+        ...                  # write the Parquet files meanwhile
+    finally:
+        sink.close(result)   # waits until the recording is complete
 
 ``on_chunk`` receives the new rows (shape (rows, len(dualarm.COLUMNS))) after every
 chunk. A sink must never make the run fail: connection problems are one warning line.
-The Rerun sink itself (entity paths, blueprint, modes) is :mod:`dualarm.sinks.rerun`.
+The Rerun sink itself (entity paths, blueprint, modes) is :mod:`dualarm.sinks.rerun`;
+by default it works in a helper process (:mod:`dualarm.sinks.writer`), so that the run
+itself neither imports ``rerun`` nor waits for Rerun's encoding and writing.
 """
 
 from __future__ import annotations
@@ -24,6 +31,17 @@ import numpy as np
 from dualarm.config import ConfigError
 
 MODES = ("off", "save", "spawn", "connect", "serve")
+WRITERS = ("process", "inline")
+
+# The columns of dualarm.COLUMNS that the Rerun sink reads (51 of 96): time; joints, their
+# references and errors; torques and sliding variables; contact forces and mu_req; the object
+# and its reference; the end-effector commands (for the desired paths). The writer process is
+# handed only these; the arms are drawn from q by forward kinematics.
+_IJ = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+SINK_COLUMNS = ["t", *(f"q{ij}" for ij in _IJ), *(f"q{ij}_ref" for ij in _IJ), *(f"e{ij}" for ij in _IJ)]
+SINK_COLUMNS += [*(f"tau{ij}" for ij in _IJ), *(f"s{ij}" for ij in _IJ)]
+SINK_COLUMNS += [f"f{i}_{c}" for i in (1, 2) for c in ("n", "ty", "tz")] + ["mu1", "mu2"]
+SINK_COLUMNS += [f"obj_{c}{r}" for r in ("", "_ref") for c in "xyz"] + [f"ee{i}_{c}_ref" for i in (1, 2) for c in "xyz"]
 
 
 @dataclass(frozen=True)
@@ -35,16 +53,25 @@ class RerunConfig:
     warning line); ``connect`` (stream to ``url``); ``serve`` (serve gRPC on 127.0.0.1 at
     the port of ``url``). ``chunk_steps`` control steps are sent per batch, and the 3D
     scene is drawn every ``scene_period`` seconds of simulated time.
+
+    ``writer``: ``process`` (default) hands the rows to one helper process per Python
+    process, which does all of Rerun's work (the run never imports ``rerun``);
+    ``inline`` does it in the run's own process. ``process`` falls back to ``inline``
+    where a child process cannot be started (inside a daemonic worker, e.g. of a
+    ``multiprocessing.Pool``).
     """
 
     mode: str = "off"
     url: str = "rerun+http://127.0.0.1:9876/proxy"
     chunk_steps: int = 1000  # control steps per batch sent to the viewer (1 s of simulated time at 1 ms)
     scene_period: float = 0.02  # [s] simulated time between two frames of the 3D scene (50 per second)
+    writer: str = "process"  # where Rerun's work is done: a helper process, or inline
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ConfigError("rerun.mode", f"must be one of {', '.join(MODES)}; got {self.mode!r}")
+        if self.writer not in WRITERS:
+            raise ConfigError("rerun.writer", f"must be one of {', '.join(WRITERS)}; got {self.writer!r}")
         if self.chunk_steps < 1:
             raise ConfigError("rerun.chunk_steps", f"must be >= 1, got {self.chunk_steps}")
         if not self.scene_period > 0:
@@ -77,6 +104,44 @@ def parse_url(url: str) -> tuple[str, int]:
     return parts.hostname, port
 
 
+@dataclass(frozen=True)
+class RunEnd:
+    """How a run ended, as a sink needs it (a light stand-in for a SimResult).
+
+    Attributes
+    ----------
+    status, reason : str
+        ``"ok"`` or ``"failed"``, and why it failed.
+    fail_time : float or None
+        Time of the failure [s].
+    t : numpy.ndarray
+        The run's last time [s], shape (1,) (shape (0,) for a run without rows).
+    data : numpy.ndarray
+        The whole time series, shape (rows, columns), if no chunk was streamed; else an
+        empty array of shape (0, columns). Columns: those of the sink's rows.
+    """
+
+    status: str
+    reason: str
+    fail_time: float | None
+    t: np.ndarray
+    data: np.ndarray
+
+    @classmethod
+    def of(cls, result: Any, streamed: bool, take: np.ndarray | None = None) -> RunEnd:
+        """From a SimResult; ``streamed``: its rows already went out as chunks; ``take``: columns to keep."""
+        data = np.asarray(result.data)
+        if take is not None:
+            data = data[:0, take] if streamed else data[:, take]
+        return cls(
+            status=result.status,
+            reason=result.reason,
+            fail_time=result.fail_time,
+            t=np.asarray(result.t)[-1:],
+            data=data[:0] if streamed else data,
+        )
+
+
 class NullSink:
     """The ``off`` sink: nothing is streamed and the run is not chunked."""
 
@@ -85,8 +150,25 @@ class NullSink:
     def on_chunk(self, rows: np.ndarray) -> None:
         """Ignore the rows."""
 
-    def close(self, result: Any) -> None:
+    def finish(self, result: Any) -> None:
+        """Nothing to send."""
+
+    def close(self, result: Any = None) -> None:
         """Nothing to close."""
+
+
+def served_urls() -> list[str]:
+    """URLs of the Rerun gRPC servers of this process and of its writer (``rerun.mode=serve``).
+
+    They stop when this process exits; a command can print them and wait for viewers.
+    """
+    import sys
+
+    urls: list[str] = []
+    for module in ("dualarm.sinks.rerun", "dualarm.sinks.writer"):  # only those in use are imported
+        if module in sys.modules:
+            urls += [u for u in sys.modules[module].served_urls() if u not in urls]
+    return urls
 
 
 def make_sink(cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> Any:
@@ -107,12 +189,19 @@ def make_sink(cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: A
 
     Returns
     -------
-    NullSink or dualarm.sinks.rerun.RerunSink
-        A :class:`NullSink` for ``mode=off``. Never raises for an unreachable viewer:
-        the sink then warns once and stops streaming.
+    NullSink, dualarm.sinks.writer.ProcessSink or dualarm.sinks.rerun.RerunSink
+        A :class:`NullSink` for ``mode=off``; for ``writer=process`` a sink that hands
+        the rows to the helper process (when one can be started), else the Rerun sink
+        itself. Never raises for an unreachable viewer: the sink then warns once and
+        stops streaming.
     """
     if cfg.mode == "off":
         return NullSink()
+    if cfg.writer == "process":
+        from dualarm.sinks import writer
+
+        if writer.available():
+            return writer.ProcessSink(cfg, Path(run_dir), run_id, name, config)
     from dualarm.sinks.rerun import RerunSink
 
     return RerunSink(cfg, Path(run_dir), run_id, name, config)

@@ -43,19 +43,22 @@ It is built and converted to Arrow once per process (:func:`default_blueprint`) 
 replayed into each recording, as is the static styling of the entities.
 
 Cost (``benchmarks/bench_rerun.py``, default 5 s run, 2-core machine shared with other
-jobs): ``save`` adds about 20 ms of wall clock and 30 ms of CPU (the rest runs in Rerun's
-file-writer thread) to a run: ~5 ms for the recording, its blueprint and static data,
-~10 ms for the five batches of time series (1.7 MB of float64) and 3D scene, ~4 ms at
-:meth:`RerunSink.close` (flushing, footer). ``import rerun`` adds ~0.3 s once per process.
+jobs): a recording costs about 18-20 ms of wall clock and 25-30 ms of CPU wherever it is
+written (~5 ms for the recording, its blueprint and static data, ~10 ms for the five
+batches of time series (1.7 MB of float64) and 3D scene, ~4 ms at :meth:`RerunSink.close`
+for flushing and the footer), plus ``import rerun``, ~0.3 s once per process. By default
+(``rerun.writer=process``) this sink runs in a helper process (:mod:`dualarm.sinks.writer`)
+and the run only hands it its rows; ``rerun.writer=inline`` runs it in the run's process.
 
 Modes: ``save`` writes ``recording.rrd`` in the run folder as the run goes
 (``RecordingStream.save`` before anything is logged); ``spawn`` opens a local viewer, or,
 without a display, saves instead with one warning line; ``connect`` streams to ``url``
 (probed first: a refused connection is one warning line, and the run goes on without
 streaming); ``serve`` hosts a gRPC server bound to 127.0.0.1 at the port of ``url``.
-The server lives until the process exits; further runs of the same process stream to
-it as clients. No error of this module reaches the run: each sink warns at most once
-and then stops streaming.
+The server lives until the process exits (with ``writer=process``: the run's process,
+whose helper hosts it); further runs of the same process stream to it as clients. No
+error of this module reaches the run: each sink warns at most once and then stops
+streaming.
 """
 
 from __future__ import annotations
@@ -368,10 +371,16 @@ class RerunSink:
         Recording name (the run's choices).
     config : dualarm.Config
         The run's configuration.
+    columns : list of str, optional
+        The names of the columns of the rows, :data:`dualarm.COLUMNS` by default (the
+        writer process passes them, so that it need not import the simulation).
     """
 
-    def __init__(self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> None:
-        from dualarm.simulation import COLUMNS
+    def __init__(
+        self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any, columns: list[str] | None = None
+    ) -> None:
+        if columns is None:
+            from dualarm.simulation import COLUMNS as columns
 
         self.chunk_steps: int | None = cfg.chunk_steps
         self.cfg = cfg
@@ -383,7 +392,7 @@ class RerunSink:
         self._config = config
         self._dt = float(config.sim.dt)
         self._every = max(1, int(round(cfg.scene_period / self._dt)))
-        self._col = {c: k for k, c in enumerate(COLUMNS)}
+        self._col = {c: k for k, c in enumerate(columns)}
         col = self._col
         raw = JOINT_SERIES + CONTROL_SERIES + ["f1_n", "f2_n", "f1_ty", "f1_tz", "f2_ty", "f2_tz", "mu1", "mu2"]
         raw += ["obj_x", "obj_y", "obj_z", "obj_x_ref", "obj_y_ref", "obj_z_ref"]
@@ -397,6 +406,7 @@ class RerunSink:
         frames = int(round(config.sim.duration / self._dt)) // self._every + 1
         self._trace = np.empty((3, frames, 3))  # ee1, ee2, obj at every frame so far [m]
         self._frames = 0
+        self._finished = False
         self._rec: rr.RecordingStream | None = None
         try:
             rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
@@ -588,24 +598,29 @@ class RerunSink:
 
     # ------------------------------------------------------------------ end
 
-    def close(self, result: Any) -> None:
-        """Log how the run ended, flush, and close the stream; never raises.
+    def finish(self, result: Any) -> None:
+        """Send the rows still held and how the run ended, without waiting; never raises.
+
+        The data then leaves the process in Rerun's own threads while the caller goes on
+        (the runner writes the Parquet files); :meth:`close` waits for it.
 
         Parameters
         ----------
-        result : SimResult or None
-            The run's result. Rows held back are sent here; if no chunk was streamed
-            at all (the run was not chunked), its whole time series is.
+        result : SimResult or dualarm.sinks.RunEnd or None
+            How the run ended (``status``, ``reason``, ``fail_time``, ``t``, ``data``). If
+            no chunk was streamed at all (the run was not chunked), its whole time series
+            ``data`` is sent here.
         """
         rec = self._rec
-        if rec is None:
+        if rec is None or self._finished:
             return
+        self._finished = True
         try:
             if self._pending is not None:
                 self._send(rec, self._pending)
                 self._pending = None
             elif result is not None and self._rows_seen == 0 and len(result.data):
-                self._send(rec, result.data)
+                self._send(rec, np.asarray(result.data))
             if result is not None:
                 t_end = result.fail_time if result.fail_time is not None else (result.t[-1] if len(result.t) else 0.0)
                 text = f"run {result.status}" + (f": {result.reason}" if result.reason else "")
@@ -617,6 +632,22 @@ class RerunSink:
                     ],
                     rr.TextLog.columns(text=[text], level=["INFO" if result.status == "ok" else "WARN"]),
                 )
+        except Exception as exc:
+            self._fail(f"could not send the end of the run ({type(exc).__name__}: {exc})")
+
+    def close(self, result: Any = None) -> None:
+        """:meth:`finish` (if not done yet), flush, and close the stream; never raises.
+
+        Parameters
+        ----------
+        result : SimResult or dualarm.sinks.RunEnd or None
+            For :meth:`finish`; None if the simulation raised.
+        """
+        self.finish(result)
+        rec = self._rec
+        if rec is None:
+            return
+        try:
             rec.flush(timeout_sec=FLUSH_TIMEOUT)
             if not _serving(rec):
                 rec.disconnect()  # closes the .rrd (writes its footer) or the connection

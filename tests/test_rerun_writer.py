@@ -1,0 +1,186 @@
+"""The Rerun writer process (``rerun.writer=process``, the default).
+
+It must write the same recording as the inline sink, keep ``rerun`` out of the run's
+process, and never cost the run its data: a helper that dies is one warning line, and a
+run's process that dies leaves a valid recording of what it had streamed. No display.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun_bindings
+from rerun.chunk import RrdReader
+
+from dualarm import Config, simulate
+from dualarm.io import read_timeseries
+from dualarm.runner import run_one
+from dualarm.sinks import RerunConfig, make_sink, writer
+from dualarm.sinks.rerun import RRD_NAME
+from dualarm.sinks.writer import ProcessSink
+
+SHORT = dict(duration=0.6)  # 601 control steps: three batches of 200, a fraction of the default run's cost
+
+
+def _verify(rrd: Path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True)
+    assert proc.returncode == 0, proc.stderr.decode()[-500:]
+
+
+def _content(rrd: Path) -> dict[str, dict[str, list]]:
+    """Every component of every entity of the file's recording, rows in step order (static rows first).
+
+    Leaves out what differs between any two recordings of the same run: the recording's
+    start time (``/__properties``) and the row ids.
+    """
+    rows: dict[str, list[tuple]] = {}
+    for chunk in RrdReader(rrd).stream().to_chunks():
+        if chunk.entity_path.startswith("/__properties"):
+            continue
+        batch = chunk.to_record_batch()
+        steps = batch.column("step").to_pylist() if "step" in batch.schema.names else [-1] * batch.num_rows
+        cols = {n: batch.column(n).to_pylist() for n in batch.schema.names if ":" in n}
+        for k, step in enumerate(steps):
+            rows.setdefault(chunk.entity_path, []).append((step, {n: v[k] for n, v in cols.items()}))
+    out: dict[str, dict[str, list]] = {}
+    for entity, items in rows.items():
+        items.sort(key=lambda item: item[0])  # stable: static rows (-1) first, in logging order
+        out[entity] = {"step": [step for step, _ in items], "values": [values for _, values in items]}
+    return out
+
+
+def test_process_and_inline_writers_write_the_same_recording(tmp_path):
+    """The helper runs the inline sink's code on the same rows: the files hold the same data."""
+    cfg = Config().replace(path=dict(name="square", kind="square"), sim=SHORT)
+    files = {}
+    for kind in ("process", "inline"):
+        out = run_one(cfg, tmp_path / kind, rerun=RerunConfig(mode="save", chunk_steps=200, writer=kind))
+        assert out.status == "ok", out.reason
+        files[kind] = Path(out.run_dir) / RRD_NAME
+        _verify(files[kind])
+    process, inline = (_content(f) for f in files.values())
+    assert set(process) == set(inline)
+    assert process["/plots/joints"]["step"] == [-1, *range(601)]  # the static styling, then every control step once
+    for entity in inline:
+        assert process[entity] == inline[entity], entity
+    (p,), (i,) = (RrdReader(f).recordings() for f in files.values())
+    assert p.application_id == i.application_id == "dualarm"
+
+
+def test_the_runs_process_does_not_import_rerun(tmp_path):
+    """With writer=process the run's own process never loads rerun (about 0.3 s of start-up)."""
+    script = textwrap.dedent(
+        """
+        import sys
+        from dualarm import Config
+        from dualarm.runner import run_one
+        from dualarm.sinks import RerunConfig
+        out = run_one(Config().replace(sim=dict(duration=0.3)), sys.argv[1], rerun=RerunConfig(mode="save"))
+        print(out.status, out.run_dir, "rerun" in sys.modules, "rerun_bindings" in sys.modules)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-800:]
+    status, run_dir, rerun_loaded, bindings_loaded = proc.stdout.split()
+    assert status == "ok"
+    assert (rerun_loaded, bindings_loaded) == ("False", "False")
+    _verify(Path(run_dir) / RRD_NAME)  # and the helper wrote the recording
+
+
+def test_a_dead_writer_is_one_warning_and_the_next_run_gets_a_new_one(tmp_path, caplog):
+    cfg = Config().replace(sim=SHORT)
+    sink = make_sink(RerunConfig(mode="save", chunk_steps=200), tmp_path / "a", "dead", "x", cfg)
+    assert isinstance(sink, ProcessSink)
+    helper = writer._writer.process
+    helper.kill()
+    helper.wait(timeout=30)
+    with caplog.at_level(logging.WARNING):
+        result = simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
+        sink.close(result)
+    assert result.status == "ok"  # the run itself is not affected
+    records = [r for r in caplog.records if r.levelno >= logging.WARNING]
+    assert len(records) == 1 and "writer process exited" in records[0].getMessage()
+    # The next run starts a new helper and gets a complete recording.
+    out = run_one(cfg, tmp_path / "b", rerun=RerunConfig(mode="save", chunk_steps=200))
+    assert writer._writer.process.pid != helper.pid
+    assert out.status == "ok"
+    _verify(Path(out.run_dir) / RRD_NAME)
+    df, _ = read_timeseries(Path(out.run_dir) / "timeseries.parquet")
+    assert len(df) == 601
+
+
+def test_the_recording_keeps_what_was_streamed_when_the_runs_process_dies(tmp_path):
+    """The run's process dies mid-run (os._exit: no close, no atexit): the helper closes the file."""
+    script = textwrap.dedent(
+        """
+        import os, sys, time
+        from dualarm import Config, simulate
+        from dualarm.sinks import RerunConfig, make_sink, writer
+        cfg = Config().replace(sim=dict(duration=1.0))
+        sink = make_sink(RerunConfig(mode="save", chunk_steps=200), sys.argv[1], "killed", "x", cfg)
+        seen = []
+        def on_chunk(rows):
+            sink.on_chunk(rows)
+            seen.append(len(rows))
+            if len(seen) == 3:
+                while not writer._writer._outbox.empty():  # handed to the feeder thread ...
+                    time.sleep(0.01)
+                time.sleep(0.5)  # ... and written to the pipe (0.5 MB: well under a millisecond)
+                print(writer._writer.process.pid, sum(seen), flush=True)
+                os._exit(3)
+        simulate(cfg, on_chunk=on_chunk, chunk_steps=sink.chunk_steps)
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 3, proc.stderr[-800:]
+    pid, streamed = map(int, proc.stdout.split())
+    deadline = time.monotonic() + 30.0  # the helper reads the end of its input, closes the file, exits
+    while True:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            break
+        assert time.monotonic() < deadline, "the writer process outlived its parent"
+        time.sleep(0.1)
+    rrd = tmp_path / RRD_NAME
+    _verify(rrd)
+    # Closed, not just cut off: the footer is written when a recording is closed. (A
+    # binding "for unit-tests to verify that data has been fully flushed to disk".)
+    assert rerun_bindings.check_for_rrd_footer(str(rrd))
+    steps = [s for s in _content(rrd)["/plots/joints"]["step"] if s >= 0]  # without the static styling row
+    assert streamed == 600
+    np.testing.assert_array_equal(steps, np.arange(streamed))  # every row it was handed, none lost
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [([], True), (["path=square"], True), (["rerun=off"], False), (["rerun.mode=off"], False)]
+    + [(["rerun.writer=inline"], False), (["rerun=connect"], True)],
+)
+def test_the_command_starts_the_writer_only_for_runs_that_use_it(overrides, expected):
+    from dualarm.cli import _uses_writer
+
+    assert _uses_writer(overrides) is expected
+
+
+def test_an_unchunked_run_is_sent_whole_at_its_end(tmp_path):
+    """A caller that does not chunk the simulation still gets every row (sent by finish)."""
+    cfg = Config().replace(sim=SHORT)
+    sink = make_sink(RerunConfig(mode="save"), tmp_path, "whole", "x", cfg)
+    assert isinstance(sink, ProcessSink)
+    result = simulate(cfg)  # no on_chunk
+    sink.close(result)
+    assert sink.warning is None and sink.path == tmp_path / RRD_NAME
+    joints = _content(sink.path)["/plots/joints"]
+    steps = [s for s in joints["step"] if s >= 0]
+    np.testing.assert_array_equal(steps, np.arange(len(result.t)))
+    q13 = [row["Scalars:scalars"][4] for s, row in zip(joints["step"], joints["values"], strict=True) if s >= 0]
+    np.testing.assert_array_equal(q13, result["q13"])  # series 4 of plots/joints: q11, q11_ref, q12, q12_ref, q13
