@@ -184,3 +184,41 @@ def test_an_unchunked_run_is_sent_whole_at_its_end(tmp_path):
     np.testing.assert_array_equal(steps, np.arange(len(result.t)))
     q13 = [row["Scalars:scalars"][4] for s, row in zip(joints["step"], joints["values"], strict=True) if s >= 0]
     np.testing.assert_array_equal(q13, result["q13"])  # series 4 of plots/joints: q11, q11_ref, q12, q12_ref, q13
+
+
+def test_serve_from_the_command_names_the_helpers_server(tmp_path):
+    """``dualarm rerun=serve``: the server lives in the helper; the command still reports its URL."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    url = f"rerun+http://127.0.0.1:{port}/proxy"
+    dualarm = Path(sys.executable).with_name("dualarm")
+    args = [str(dualarm), "rerun=serve", f"rerun.url={url}", "sim.duration=0.2", f"out_root={tmp_path}"]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stderr[-800:]
+    assert f"the Rerun server at {url} stops with this process" in proc.stdout  # no terminal: no wait
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to another process is POSIX")
+def test_ctrl_c_is_left_to_the_runs_process(tmp_path, caplog):
+    """Ctrl-C reaches the helper too (same process group); it ignores it and keeps writing.
+
+    (Without that, the helper's KeyboardInterrupt surfaces at its next request: the next
+    run's recording is lost, with one warning.)
+    """
+    import signal
+
+    cfg, rerun = Config().replace(sim=SHORT), RerunConfig(mode="save", chunk_steps=200)
+    run_one(cfg, tmp_path / "before", rerun=rerun)  # the helper is up and in its loop once a run is done
+    helper = writer._writer.process
+    os.kill(helper.pid, signal.SIGINT)
+    with caplog.at_level(logging.WARNING):
+        outs = [run_one(cfg, tmp_path / f"after{k}", rerun=rerun) for k in range(2)]
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
+    for out in outs:
+        assert out.status == "ok"
+        _verify(Path(out.run_dir) / RRD_NAME)
+    time.sleep(0.5)  # a helper that was interrupted would be gone by now
+    assert helper.poll() is None and writer._writer.process is helper  # the same helper, still alive

@@ -32,6 +32,7 @@ import logging
 import os
 import pickle
 import queue
+import signal
 import struct
 import subprocess
 import sys
@@ -270,6 +271,9 @@ class ProcessSink:
 
 def main() -> None:
     """The helper's loop: one RerunSink per open run, fed by the requests in order."""
+    # Ctrl-C in a terminal reaches the whole process group: the run's process handles it (and
+    # finishes its recording through this helper); the helper ends when its input does.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     replies = os.fdopen(os.dup(1), "wb")  # the protocol's channel ...
     os.dup2(2, 1)  # ... and anything else printed goes to stderr
     sys.stdout = sys.stderr
