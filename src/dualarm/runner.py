@@ -40,8 +40,8 @@ from dualarm.sinks import RerunConfig, make_sink
 #: Top-level keys that choose where or how a run is written, not what is simulated:
 #: they never appear in run names.
 SETTINGS_KEYS = ("out_root", "study", "force", "timeseries", "rerun")
-#: Groups whose option name is part of every run name (``Config.choices``).
-CHOICE_GROUPS = ("path", "controller", "disturbance", "noise", "payload", "uncertainty", "object")
+#: Groups whose option name is part of every run name (``Config.choices``, without the seed).
+CHOICE_GROUPS = tuple(group for group in Config().choices if group != "seed")
 #: Environment variable naming the ledger folder of the current sweep.
 LEDGER_ENV = "DUALARM_LEDGER"
 
