@@ -13,7 +13,7 @@ import pandas as pd
 import pyarrow.dataset as pads
 import pytest
 
-from dualarm import Config, KinematicsError, batch, io, simulate
+from dualarm import Config, ConfigError, KinematicsError, batch, io, simulate
 from dualarm.cli import CONF_DIR
 
 # Short runs keep the tests fast; 0.3 s covers 300 control steps with noise.
@@ -252,3 +252,15 @@ def test_unreachable_path_fails_before_any_worker_starts(tmp_path):
     with pytest.raises(KinematicsError, match=r"study far, \(smc, noise\): arm 1: target .* out of reach"):
         batch.run_study_batched(study, n_workers=2, out_dir=tmp_path, progress=None)
     assert not (tmp_path / batch.METRICS_DIR).exists()
+
+
+def test_load_study_applies_overrides_to_every_sweep():
+    """``dualarm-study NAME --batched sim.duration=...`` passes its overrides to every sweep line."""
+    plain = batch.load_study("monte_carlo")
+    short = batch.load_study("monte_carlo", overrides=["sim.duration=0.5"])
+    assert set(short.templates) == set(plain.templates)
+    for key, cfg in short.templates.items():
+        assert cfg.sim.duration == 0.5
+        assert cfg.replace(sim=dict(duration=plain.templates[key].sim.duration)) == plain.templates[key]
+    with pytest.raises(ConfigError, match="sweeps only controller and sim.seed"):
+        batch.load_study("monte_carlo", overrides=["sim.duration=0.5,1.0"])

@@ -227,7 +227,7 @@ def _compose(conf_dir: Path, overrides: list[str]) -> Config:
         GlobalHydra.instance().clear()
 
 
-def load_study(path: str | Path, conf_dir: str | Path | None = None) -> Study:
+def load_study(path: str | Path, conf_dir: str | Path | None = None, overrides: Sequence[str] = ()) -> Study:
     """Read a study file of ``experiments/`` (the format ``dualarm-study`` runs).
 
     The file has ``description``, ``sweeps: {scenario: "hydra overrides"}`` and an
@@ -245,6 +245,9 @@ def load_study(path: str | Path, conf_dir: str | Path | None = None) -> Study:
         (``monte_carlo``) of the ``experiments/`` folder the ``dualarm-study`` command uses.
     conf_dir : path, optional
         The Hydra config folder (default: the one the ``dualarm`` command uses).
+    overrides : sequence of str
+        Hydra overrides appended to every sweep line (the command line's, e.g.
+        ``sim.duration=1``); they may not sweep.
 
     Raises
     ------
@@ -279,7 +282,8 @@ def load_study(path: str | Path, conf_dir: str | Path | None = None) -> Study:
     for scenario, line in sweeps.items():
         where = f"{path.name}: sweeps.{scenario}"
         try:
-            parsed = parser.parse_overrides(shlex.split(line) if isinstance(line, str) else [str(x) for x in line])
+            tokens = shlex.split(line) if isinstance(line, str) else [str(x) for x in line]
+            parsed = parser.parse_overrides([*tokens, *map(str, overrides)])
         except Exception as exc:  # hydra's OverrideParseException
             raise ConfigError(where, str(exc).splitlines()[0]) from None
         controllers, these_seeds, fixed = ["smc"], None, []

@@ -512,13 +512,10 @@ def _with_seeds(overrides: Sequence[str], n_seeds: int) -> list[str]:
 def _batched_study(args: argparse.Namespace, folder: Path) -> Any:
     """The :class:`dualarm.batch.Study` of a study file, with the command line's overrides in every sweep.
 
-    The overrides are appended to each sweep line of a copy of the study file (in a
-    temporary folder, under the same name), which :func:`dualarm.batch.load_study`
-    then composes with the project's ``conf/``: a batched run has the configuration
-    (and the ``config_hash``) of the same run made by ``dualarm``.
+    :func:`dualarm.batch.load_study` composes each sweep line, the overrides appended,
+    with the project's ``conf/``: a batched run has the configuration (and the
+    ``config_hash``) of the same run made by ``dualarm``.
     """
-    import tempfile
-
     from dualarm import batch
 
     name, _, _ = load_study(args.name, folder)
@@ -529,17 +526,7 @@ def _batched_study(args: argparse.Namespace, folder: Path) -> Any:
         key = _override_key(o)
         if key.startswith("hydra") or key in ("study", "out_root", "force", "rerun", "timeseries"):
             raise BadInput(f"{o}: not an override of the runs; --batched takes config values (e.g. sim.duration=1)")
-    if not args.overrides:
-        return batch.load_study(path, conf_dir=CONF_DIR)
-    data = yaml.safe_load(path.read_text())
-    extra = [str(o) for o in args.overrides]
-    for block, line in data["sweeps"].items():
-        tokens = shlex.split(line) if isinstance(line, str) else [str(x) for x in line]
-        data["sweeps"][block] = " ".join(shlex.quote(t) for t in [*tokens, *extra])
-    with tempfile.TemporaryDirectory(prefix="dualarm-study-") as tmp:
-        copy_path = Path(tmp) / f"{name}.yaml"
-        copy_path.write_text(yaml.safe_dump(data, sort_keys=False))
-        return batch.load_study(copy_path, conf_dir=CONF_DIR)
+    return batch.load_study(path, conf_dir=CONF_DIR, overrides=args.overrides)
 
 
 def _study_batched(args: argparse.Namespace, folder: Path) -> NoReturn:
