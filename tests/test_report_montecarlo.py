@@ -169,6 +169,22 @@ def test_paired_win_fraction_is_a_direct_count(study):
     assert (r["n_pairs"].iloc[0] if len(r) else 0) == n_both
 
 
+def test_the_agree_paragraph_reports_the_monte_carlo_result(study):
+    """The report's summary paragraph carries the paired result, recounted here from the metrics rows."""
+    df = merged(study)
+    text = (study / "report.md").read_text(encoding="utf-8")
+    paragraph = text.split("## What agrees with the paper and what does not", 1)[1].split("\n## ", 1)[0]
+    assert "Monte Carlo (SMC against PD, paired over common seeds" in paragraph
+    for sc in ("noise", "payload_step"):
+        cell = df[(df["scenario"] == sc) & (df["status"] == "ok")]
+        smc = cell[cell["controller"] == "smc"].set_index("seed").sort_index()
+        pd_ = cell[cell["controller"] == "pd"].set_index("seed").sort_index()
+        wins = int((smc["ise_sum"] < pd_["ise_sum"]).sum())
+        lower = sum(t_interval((smc[m] - pd_[m]).to_numpy(dtype=float))[3] < 0 for m in ISE)
+        expected = f"{sc}: SMC's ISE sum lower on {wins} of {len(smc)} seeds, significantly lower ISE on {lower} of 6"
+        assert expected in paragraph
+
+
 def test_ise_sum_figure(study):
     png = study / "report_figures" / "mc_ise_sum.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5_000  # a drawn figure, not empty

@@ -30,6 +30,7 @@ from pathlib import Path
 from dualarm.report.figures import all_figures
 from dualarm.report.load import CHOICES, ReportError, Results, load
 from dualarm.report.montecarlo import section as montecarlo_section
+from dualarm.report.montecarlo import summary_sentence as mc_summary_sentence
 from dualarm.report.render import Block, Bullets, Details, FigureBlock, Heading, Para, TableBlock, to_html, to_markdown
 from dualarm.report.summary import summary
 from dualarm.report.tables import (
@@ -111,6 +112,9 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     figs = all_figures(res, cells, fig_dir)  # first: an unreadable time series lands in res.problems
     text = summary(res, comps)
     mc_blocks, mc_summary, mc_paired = montecarlo_section(res, fig_dir)
+    mc_text = mc_summary_sentence(mc_paired)
+    if mc_text:
+        text += " " + mc_text
     sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),

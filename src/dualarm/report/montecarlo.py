@@ -212,6 +212,40 @@ def _span(n: pd.Series) -> str:
     return str(n.min()) if n.min() == n.max() else f"{n.min()}–{n.max()}"
 
 
+def _counts(grp: pd.DataFrame) -> tuple[int, int, int, int, int]:
+    """Of one scenario's paired rows: SMC's wins on the ISE sum and its seeds, and the joints
+    whose ISE is significantly lower / higher (95 % CI of SMC - PD below / above 0) of all."""
+    joints = grp[grp["metric"].isin(ISE_COLS)]
+    tot = grp[grp["metric"] == "ise_sum"]
+    n = int(tot["n_pairs"].iloc[0]) if len(tot) else 0
+    wins = round(float(tot["win_frac"].iloc[0]) * n) if n else 0
+    return wins, n, int((joints["ci_high"] < 0).sum()), int((joints["ci_low"] > 0).sum()), len(joints)
+
+
+def summary_sentence(pair: pd.DataFrame) -> str:
+    """One sentence of the report's agree/disagree paragraph: the paired SMC - PD result per scenario.
+
+    Parameters
+    ----------
+    pair : pandas.DataFrame
+        :func:`paired_stats` (one row per scenario and metric); empty gives "".
+    """
+    parts = []
+    for sc, grp in pair.groupby(SCENARIO, sort=False) if not pair.empty else []:
+        wins, n, lower, _, n_joints = _counts(grp)
+        if n:
+            parts.append(
+                f"{sc}: SMC's ISE sum lower on {wins} of {n} seeds, significantly lower ISE on {lower} of "
+                f"{n_joints} joints"
+            )
+    if not parts:
+        return ""
+    return (
+        "Monte Carlo (SMC against PD, paired over common seeds; 95 % intervals; runs that dropped the object left "
+        "out): " + "; ".join(parts) + "."
+    )
+
+
 def section(res: Results, fig_dir: Path) -> tuple[list, pd.DataFrame, pd.DataFrame]:
     """The Monte Carlo blocks of the report, and the numbers behind them.
 
@@ -269,16 +303,10 @@ def section(res: Results, fig_dir: Path) -> tuple[list, pd.DataFrame, pd.DataFra
         ]
         lines = []
         for sc, grp in pair.groupby(SCENARIO, sort=False):
-            joints = grp[grp["metric"].isin(ISE_COLS)]
-            lower = int((joints["ci_high"] < 0).sum())
-            higher = int((joints["ci_low"] > 0).sum())
-            tot = grp[grp["metric"] == "ise_sum"]
-            frac = ""
-            if len(tot) and int(tot["n_pairs"].iloc[0]):
-                n = int(tot["n_pairs"].iloc[0])
-                frac = f"; its ISE sum is lower on {round(float(tot['win_frac'].iloc[0]) * n)} of {n} seeds"
+            wins, n, lower, higher, n_joints = _counts(grp)
+            frac = f"; its ISE sum is lower on {wins} of {n} seeds" if n else ""
             lines.append(
-                f"{sc}: SMC's ISE is significantly lower (95 % CI of SMC − PD below 0) on {lower} of {len(joints)} "
+                f"{sc}: SMC's ISE is significantly lower (95 % CI of SMC − PD below 0) on {lower} of {n_joints} "
                 f"joints and significantly higher on {higher}{frac}."
             )
         blocks.append(Bullets(lines))
