@@ -222,3 +222,40 @@ def test_ctrl_c_is_left_to_the_runs_process(tmp_path, caplog):
         _verify(Path(out.run_dir) / RRD_NAME)
     time.sleep(0.5)  # a helper that was interrupted would be gone by now
     assert helper.poll() is None and writer._writer.process is helper  # the same helper, still alive
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGSTOP is POSIX")
+def test_a_run_waits_for_a_slow_helper_and_never_hangs_on_a_dead_one(tmp_path, monkeypatch, caplog):
+    """The queue to the helper is bounded: a stalled helper holds the run back (memory stays
+    bounded), and a helper that dies while the run waits frees it with one warning."""
+    import signal
+    import threading
+
+    cfg = Config().replace(sim=dict(duration=2.0))
+    rerun = RerunConfig(mode="save", chunk_steps=50)  # 41 chunks: many more than the queue holds
+    run_one(cfg.replace(sim=SHORT), tmp_path / "warm", rerun=rerun)  # a helper that is up
+    monkeypatch.setattr(writer._writer, "_outbox", __import__("queue").Queue(maxsize=2))
+    helper = writer._writer.process
+    os.kill(helper.pid, signal.SIGSTOP)  # stalled: it reads nothing more
+    try:
+        chunks: list[int] = []
+        sink = make_sink(rerun, tmp_path / "run", "stalled", "x", cfg)
+
+        def on_chunk(rows: np.ndarray) -> None:
+            sink.on_chunk(rows)
+            chunks.append(len(rows))
+
+        with caplog.at_level(logging.WARNING):
+            worker = threading.Thread(target=lambda: sink.close(simulate(cfg, on_chunk=on_chunk, chunk_steps=50)))
+            worker.start()
+            time.sleep(2.0)  # the pipe and the queue fill up; the run waits
+            assert worker.is_alive() and len(chunks) < 41
+            helper.kill()  # dies while the run waits
+            worker.join(timeout=30.0)
+        assert not worker.is_alive(), "the run hung on a dead helper"
+        assert len(chunks) == 41  # the run went on to its end, unstreamed
+        records = [r for r in caplog.records if r.levelno >= logging.WARNING]
+        assert len(records) == 1 and "writer process exited" in records[0].getMessage()
+    finally:
+        helper.kill()
+        helper.wait(timeout=30)

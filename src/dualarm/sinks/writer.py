@@ -50,6 +50,10 @@ log = logging.getLogger("dualarm.rerun")
 # [s] longest wait for the helper at close: its start-up (import rerun: ~0.5 s here, several
 # seconds on a loaded machine) plus the sink's own flush timeout (10 s), with a wide margin.
 CLOSE_TIMEOUT = 60.0
+# Chunks that may wait for the helper (64 x 1000 rows x 51 columns x 8 B: ~26 MB). A run that
+# outpaces its helper (e.g. on a machine with no free core) then waits for it, instead of
+# holding an ever longer queue in memory.
+MAX_QUEUED = 64
 _HEADER = struct.Struct("<Q")  # frame length [bytes]
 
 _lock = threading.Lock()
@@ -105,7 +109,7 @@ class _Writer:
         code = f"import sys; sys.path.insert(0, {package_root!r}); from dualarm.sinks.writer import main; main()"
         self.process = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self.served: list[str] = []
-        self._outbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        self._outbox: queue.Queue[Any] = queue.Queue(maxsize=MAX_QUEUED)
         self._inbox: dict[str, list[tuple]] = {}
         self._arrived = threading.Condition()
         self._eof = False
@@ -115,8 +119,15 @@ class _Writer:
     def alive(self) -> bool:
         return self.process.poll() is None and not self._eof
 
-    def put(self, message: tuple) -> None:
-        self._outbox.put(message)
+    def put(self, message: tuple) -> bool:
+        """Queue ``message`` for the helper, waiting while the queue is full; False if the helper died."""
+        while True:
+            try:
+                self._outbox.put(message, timeout=0.5)
+                return True
+            except queue.Full:
+                if not self.alive():
+                    return False
 
     def _feed(self) -> None:
         stdin = self.process.stdin
@@ -249,10 +260,9 @@ class ProcessSink:
         writer = self._writer
         if writer is None:
             return False
-        if not writer.alive():
+        if not writer.alive() or not writer.put(message):
             self._fail("the Rerun writer process exited; the run goes on unstreamed")
             return False
-        writer.put(message)
         return True
 
     def _warn(self, message: str) -> None:
