@@ -4,8 +4,9 @@ A run hands its rows to one helper process per Python process, started on first 
 (``python -c 'from dualarm.sinks.writer import main; main()'``) and kept for every later
 run of the process. The helper runs the very same :class:`dualarm.sinks.rerun.RerunSink`
 as ``writer=inline`` does, so a recording's content does not depend on where it was
-written. Per chunk the run itself only puts the rows on a queue; pickling them and the
-pipe write happen in a feeder thread (the write releases the GIL), and encoding,
+written. Per chunk the run itself only copies out the columns the recording uses
+(:data:`dualarm.sinks.SINK_COLUMNS`) and puts them on a bounded queue (:data:`MAX_QUEUED`);
+pickling them and the pipe write happen in a feeder thread (the write releases the GIL), and encoding,
 compressing and writing the recording, its blueprint and the 3D scene are the helper's,
 on another core. The run's process never imports ``rerun`` (about 0.3 s; the helper
 imports it while the run's process is still starting up and simulating).
