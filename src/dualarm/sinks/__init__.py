@@ -21,6 +21,7 @@ itself neither imports ``rerun`` nor waits for Rerun's encoding and writing.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -140,6 +141,44 @@ class RunEnd:
             t=np.asarray(result.t)[-1:],
             data=data[:0] if streamed else data,
         )
+
+
+class StreamSink:
+    """What the Rerun sinks share: their settings, what they produced, and their one warning.
+
+    Subclasses (:class:`dualarm.sinks.rerun.RerunSink`, :class:`dualarm.sinks.writer.ProcessSink`)
+    say how to stop streaming after a failure (:meth:`_stop`).
+
+    Parameters
+    ----------
+    cfg : RerunConfig
+        The ``rerun`` group.
+    run_id : str
+        The run's id (named in the warning line).
+    """
+
+    def __init__(self, cfg: RerunConfig, run_id: str) -> None:
+        self.chunk_steps: int | None = cfg.chunk_steps
+        self.cfg = cfg
+        self.run_id = run_id
+        self.path: Path | None = None  # the .rrd written, if any
+        self.url: str | None = None  # where data is streamed or served, if anywhere
+        self.warning: str | None = None  # the one warning this sink gave, if any
+        self._finished = False
+
+    def _warn(self, message: str) -> None:
+        """Log ``message`` as this sink's warning line, unless it has given one already."""
+        if self.warning is None:
+            self.warning = message
+            logging.getLogger("dualarm.rerun").warning("%s [run %s]", message, self.run_id)
+
+    def _fail(self, message: str) -> None:
+        """Warn once and stop streaming."""
+        self._warn(f"rerun.mode={self.cfg.mode}: {message}")
+        self._stop()
+
+    def _stop(self) -> None:
+        """Stop streaming (after a failure)."""
 
 
 class NullSink:

@@ -76,7 +76,7 @@ import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
-from dualarm.sinks import RerunConfig, parse_url
+from dualarm.sinks import RerunConfig, StreamSink, parse_url
 
 log = logging.getLogger("dualarm.rerun")
 
@@ -356,7 +356,7 @@ def _static_batches(object_length: float) -> list[tuple[str, list[Any]]]:
     ]
 
 
-class RerunSink:
+class RerunSink(StreamSink):
     """Stream one run to Rerun (see the module docstring for modes and entity paths).
 
     Parameters
@@ -382,13 +382,8 @@ class RerunSink:
         if columns is None:
             from dualarm.simulation import COLUMNS as columns
 
-        self.chunk_steps: int | None = cfg.chunk_steps
-        self.cfg = cfg
-        self.run_id = run_id
+        super().__init__(cfg, run_id)
         self.name = recording_name(config, name or run_id)
-        self.path: Path | None = None  # the .rrd written, if any
-        self.url: str | None = None  # where data is streamed or served, if anywhere
-        self.warning: str | None = None  # the one warning this sink gave, if any
         self._config = config
         self._dt = float(config.sim.dt)
         self._every = max(1, int(round(cfg.scene_period / self._dt)))
@@ -406,7 +401,6 @@ class RerunSink:
         frames = int(round(config.sim.duration / self._dt)) // self._every + 1
         self._trace = np.empty((3, frames, 3))  # ee1, ee2, obj at every frame so far [m]
         self._frames = 0
-        self._finished = False
         self._rec: rr.RecordingStream | None = None
         try:
             rec = rr.RecordingStream(APPLICATION_ID, recording_id=run_id)
@@ -657,14 +651,7 @@ class RerunSink:
 
     # ------------------------------------------------------------------ warnings
 
-    def _warn(self, message: str) -> None:
-        if self.warning is None:
-            self.warning = message
-            log.warning("%s [run %s]", message, self.run_id)
-
-    def _fail(self, message: str) -> None:
-        """Warn once and stop streaming."""
-        self._warn(f"rerun.mode={self.cfg.mode}: {message}")
+    def _stop(self) -> None:
         rec, self._rec = self._rec, None
         if rec is not None and not _serving(rec):
             try:

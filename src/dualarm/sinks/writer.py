@@ -44,7 +44,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from dualarm.sinks import SINK_COLUMNS, RerunConfig, RunEnd
+from dualarm.sinks import SINK_COLUMNS, RerunConfig, RunEnd, StreamSink
 
 log = logging.getLogger("dualarm.rerun")
 
@@ -168,7 +168,7 @@ def _get_writer() -> _Writer:
         return _writer
 
 
-class ProcessSink:
+class ProcessSink(StreamSink):
     """The run's side of ``writer=process``: hands every chunk to the helper process.
 
     Same interface and arguments as :class:`dualarm.sinks.rerun.RerunSink`; ``path``,
@@ -192,14 +192,8 @@ class ProcessSink:
         from dualarm.simulation import COLUMNS
 
         self._take = np.array([COLUMNS.index(c) for c in SINK_COLUMNS])  # the columns the sink reads
-        self.chunk_steps: int | None = cfg.chunk_steps
-        self.cfg = cfg
-        self.run_id = run_id
-        self.path: Path | None = None  # the .rrd written, if any (known after close)
-        self.url: str | None = None  # where data was streamed or served, if anywhere
-        self.warning: str | None = None  # the one warning this sink gave, if any
+        super().__init__(cfg, run_id)  # path, url and warning are known after close
         self._streamed = False
-        self._finished = False
         self._writer: _Writer | None = None
         try:
             self._writer = _get_writer()
@@ -266,14 +260,7 @@ class ProcessSink:
             return False
         return True
 
-    def _warn(self, message: str) -> None:
-        if self.warning is None:
-            self.warning = message
-            log.warning("%s [run %s]", message, self.run_id)
-
-    def _fail(self, message: str) -> None:
-        """Warn once and stop streaming."""
-        self._warn(f"rerun.mode={self.cfg.mode}: {message}")
+    def _stop(self) -> None:
         self._writer = None
 
 
