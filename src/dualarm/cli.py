@@ -301,10 +301,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
     jobs: list[list[str]] = [list(args.overrides)]
     if not informative and not custom:
-        if not args.multirun and not args.cfg and _uses_writer(args.overrides):
-            from dualarm.sinks import writer
-
-            writer.start()  # it imports rerun on another core while this process validates and starts the run
+        if not args.multirun and not args.cfg:
+            _prestart_writer([args.overrides])  # it imports rerun while this process validates and starts the run
         try:
             jobs = expand(args.overrides, args.multirun)
             validate(jobs, check_values=not args.cfg)
@@ -328,11 +326,8 @@ def _run_sweeps(launches: Sequence[list[str]], total: int | None, where: str, pr
     """
     ledger = Ledger.create(total=total, root=Path(where) / LOGS)
     t0 = time.perf_counter()
-    in_process = [a for a in launches if not any(o.startswith("hydra/launcher=") for o in a)]  # basic launcher
-    if any(_uses_writer(a) for a in in_process):
-        from dualarm.sinks import writer
-
-        writer.start()  # the jobs of the basic launcher run in this process and share one helper
+    # The jobs of the basic launcher run in this process and share its helper.
+    _prestart_writer([a for a in launches if not any(o.startswith("hydra/launcher=") for o in a)])
     try:
         for argv in launches:
             _launch(argv)
@@ -357,6 +352,14 @@ def _uses_writer(overrides: Sequence[str]) -> bool:
         if (key in ("rerun", "rerun.mode") and value == "off") or (key == "rerun.writer" and value != "process"):
             return False
     return True
+
+
+def _prestart_writer(launches: Sequence[Sequence[str]]) -> None:
+    """Start the Rerun writer process now if runs of this process will use it (see :func:`_uses_writer`)."""
+    if any(_uses_writer(overrides) for overrides in launches):
+        from dualarm.sinks import writer
+
+        writer.start()
 
 
 def _hold_servers() -> None:

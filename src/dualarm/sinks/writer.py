@@ -29,6 +29,7 @@ exits; gRPC servers of ``rerun.mode=serve`` stop with it.
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import pickle
@@ -168,6 +169,14 @@ def _get_writer() -> _Writer:
         return _writer
 
 
+@functools.cache
+def _sink_columns() -> np.ndarray:
+    """Indices of :data:`dualarm.sinks.SINK_COLUMNS` in :data:`dualarm.COLUMNS`."""
+    from dualarm.simulation import COLUMNS
+
+    return np.array([COLUMNS.index(c) for c in SINK_COLUMNS])
+
+
 class ProcessSink(StreamSink):
     """The run's side of ``writer=process``: hands every chunk to the helper process.
 
@@ -189,9 +198,7 @@ class ProcessSink(StreamSink):
     """
 
     def __init__(self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> None:
-        from dualarm.simulation import COLUMNS
-
-        self._take = np.array([COLUMNS.index(c) for c in SINK_COLUMNS])  # the columns the sink reads
+        self._take = _sink_columns()
         super().__init__(cfg, run_id)  # path, url and warning are known after close
         self._streamed = False
         self._writer: _Writer | None = None
