@@ -304,29 +304,20 @@ def all_figures(res: Results, cells: list[Cell], out: Path) -> list[Figure]:
     """Every figure the folder's runs allow, in the paper's order, then the sweeps."""
     out.mkdir(parents=True, exist_ok=True)
     figs: list[Figure | None] = []
-    figs.append(paths_figure(res, cells, "circle", out, "3"))
-    figs.append(
-        error_figure(
-            res,
-            _cells_with_ts(res, cells, "circle"),
-            "errors_circle",
-            "Tracking error, circle (paper figs. 4 and 5)",
-            "Joint errors e_ij = q_ref - q of each arm and the end-effector position error.",
-            out,
-        )
-    )
-    figs.append(paths_figure(res, cells, "square", out, "6"))
-    figs.append(
-        error_figure(
-            res,
-            _cells_with_ts(res, cells, "square"),
-            "errors_square",
-            "Tracking error, square (paper figs. 7 and 8)",
+    per_path = (
+        ("circle", "3", "4 and 5", "Joint errors e_ij = q_ref - q of each arm and the end-effector position error."),
+        (
+            "square",
+            "6",
+            "7 and 8",
             "The reference acceleration steps where straights meet the rounded corners: the paper's "
             "'deviation at the corners'.",
-            out,
-        )
+        ),
     )
+    for path, paths_fig, error_figs, caption in per_path:
+        figs.append(paths_figure(res, cells, path, out, paths_fig))
+        title = f"Tracking error, {path} (paper figs. {error_figs})"
+        figs.append(error_figure(res, _cells_with_ts(res, cells, path), f"errors_{path}", title, caption, out))
     figs.append(
         force_figure(
             res, _cells_with_ts(res, cells, "circle"), "forces_circle", "Contact forces, circle (paper fig. 10)", out
