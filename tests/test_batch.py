@@ -176,16 +176,25 @@ PAUSE = 0.15  # [s] sleep after each run, so that a block of 3 runs lasts >= 0.4
 KILL_AGE = 0.25  # [s] into a block: after its first run, >= 0.2 s before its end
 
 
+def _run_killing_one_worker(study, out_dir: Path, min_complete: int, retries: int) -> tuple:
+    """Run ``study`` on 2 workers while one worker is SIGKILLed mid-block (see :func:`_kill_mid_block`).
+
+    Returns the run's result and ``killed`` (``block`` and ``pid``; empty if no kill happened).
+    """
+    killed: dict = {}
+    killer = threading.Thread(target=_kill_mid_block, args=(out_dir, min_complete, killed), daemon=True)
+    killer.start()
+    res = batch.run_study_batched(study, n_workers=2, out_dir=out_dir, retries=retries, pause=PAUSE, progress=None)
+    killer.join(timeout=5)
+    return res, killed
+
+
 @pytest.mark.slow
 def test_killed_worker_is_reported_and_rerun_completes_only_the_rest(tmp_path):
     # 3 chunks x 2 controllers = 6 blocks of 3 runs, each run followed by a pause so that a
     # block lasts long enough to be killed in the middle.
     study = _study(n_seeds=9, block_size=3)
-    killed: dict = {}
-    killer = threading.Thread(target=_kill_mid_block, args=(tmp_path, 2, killed), daemon=True)
-    killer.start()
-    first = batch.run_study_batched(study, n_workers=2, out_dir=tmp_path, retries=0, pause=PAUSE, progress=None)
-    killer.join(timeout=5)
+    first, killed = _run_killing_one_worker(study, tmp_path, min_complete=2, retries=0)
     assert "block" in killed, "the test did not manage to kill a worker"
     assert killed["block"] in first.failed
     assert "died mid-block" in first.failed[killed["block"]]
@@ -206,11 +215,7 @@ def test_killed_worker_is_reported_and_rerun_completes_only_the_rest(tmp_path):
 @pytest.mark.slow
 def test_killed_worker_is_retried(tmp_path):
     study = _study(n_seeds=6, block_size=3)
-    killed: dict = {}
-    killer = threading.Thread(target=_kill_mid_block, args=(tmp_path, 0, killed), daemon=True)
-    killer.start()
-    res = batch.run_study_batched(study, n_workers=2, out_dir=tmp_path, retries=1, pause=PAUSE, progress=None)
-    killer.join(timeout=5)
+    res, killed = _run_killing_one_worker(study, tmp_path, min_complete=0, retries=1)
     assert "block" in killed
     assert not res.failed and killed["block"] in res.done
     assert len(res.metrics) == 12 and res.metrics["config_hash"].is_unique
