@@ -58,8 +58,8 @@ class RerunConfig:
     ``writer``: ``process`` (default) hands the rows to one helper process per Python
     process, which does all of Rerun's work (the run never imports ``rerun``);
     ``inline`` does it in the run's own process. ``process`` falls back to ``inline``
-    where a child process cannot be started (inside a daemonic worker, e.g. of a
-    ``multiprocessing.Pool``).
+    where there is no Python executable to start the helper with (``sys.executable``
+    empty, as in some embedded interpreters).
     """
 
     mode: str = "off"
@@ -132,14 +132,13 @@ class RunEnd:
     def of(cls, result: Any, streamed: bool, take: np.ndarray | None = None) -> RunEnd:
         """From a SimResult; ``streamed``: its rows already went out as chunks; ``take``: columns to keep."""
         data = np.asarray(result.data)
-        if take is not None:
-            data = data[:0, take] if streamed else data[:, take]
+        data = data[:0] if streamed else data
         return cls(
             status=result.status,
             reason=result.reason,
             fail_time=result.fail_time,
             t=np.asarray(result.t)[-1:],
-            data=data[:0] if streamed else data,
+            data=data if take is None else data[:, take],
         )
 
 
