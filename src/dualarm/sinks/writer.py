@@ -198,8 +198,8 @@ class ProcessSink(StreamSink):
     """
 
     def __init__(self, cfg: RerunConfig, run_dir: Path, run_id: str, name: str, config: Any) -> None:
-        self._take = _sink_columns()
         super().__init__(cfg, run_id)  # path, url and warning are known after close
+        self._take = _sink_columns()
         self._streamed = False
         self._writer: _Writer | None = None
         try:
@@ -217,9 +217,7 @@ class ProcessSink(StreamSink):
         """
         if self._put(("rows", self.run_id, rows[:, self._take])):
             self._streamed = True
-            for reply in self._writer.take(self.run_id):
-                if reply[0] == "warning":
-                    self._warn(reply[2])
+            self._absorb(self._writer.take(self.run_id))
 
     def finish(self, result: Any) -> None:
         """Hand over how the run ended (and its rows, if none were streamed); never raises."""
@@ -241,22 +239,30 @@ class ProcessSink(StreamSink):
             return
         deadline = time.monotonic() + CLOSE_TIMEOUT
         while True:
-            for reply in writer.take(self.run_id, timeout=0.5):
-                if reply[0] == "warning":
-                    self._warn(reply[2])
-                elif reply[0] == "closed":
-                    _, _, path, self.url, warning, _ = reply
-                    self.path = Path(path) if path else None
-                    if warning:
-                        self._warn(warning)
-                    self._writer = None
-                    return
+            closed = self._absorb(writer.take(self.run_id, timeout=0.5))
+            if closed is not None:
+                _, _, path, self.url, warning, _ = closed
+                self.path = Path(path) if path else None
+                if warning:
+                    self._warn(warning)
+                self._writer = None
+                return
             if not writer.alive():
                 self._fail("the Rerun writer process exited before the recording was complete")
                 return
             if time.monotonic() > deadline:
                 self._fail(f"the Rerun writer process did not complete the recording within {CLOSE_TIMEOUT:.0f} s")
                 return
+
+    def _absorb(self, replies: list[tuple]) -> tuple | None:
+        """Log the helper's warning among ``replies``; return its ``closed`` reply, if one came."""
+        closed = None
+        for reply in replies:
+            if reply[0] == "warning":
+                self._warn(reply[2])
+            elif reply[0] == "closed":
+                closed = reply
+        return closed
 
     def _put(self, message: tuple) -> bool:
         writer = self._writer
