@@ -367,8 +367,8 @@ def _hold_servers() -> None:
 
     The servers live in this process (or in its Rerun writer process) and keep every
     run's data for late viewers; without this wait they would stop as soon as the last
-    run ended. Only on a terminal: a
-    command without one (a script, CI) returns at once, saying so in one line.
+    run ended. Only on a terminal: a command without one (a script, CI) returns at once,
+    saying so in one line.
     """
     from dualarm.sinks import served_urls
 
