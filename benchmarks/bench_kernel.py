@@ -55,6 +55,7 @@ _sim = importlib.import_module("dualarm.simulation")
 TARGET_US_PER_STEP = 2.0  # [us] per 1 ms control step, default config
 TARGET_SPEEDUP = 5.0  # [-] MuJoCo RK4 time / dualarm time, same model and step
 TARGET_RUN_MS = 30.0  # [ms] a whole default 5 s run
+TARGET_CALL_RATIO = 1.3  # [-] simulate() / SimResult.wall_time: reference, metrics and result around the kernel
 # Control steps after which the MuJoCo peer restarts from the start state (see MujocoPeer).
 SEGMENT_STEPS = 500
 
@@ -78,29 +79,19 @@ class Timing:
 
 
 class DualarmKernel:
-    """``dualarm.kernel.run`` on a prepared run: the arrays are built once."""
+    """``dualarm.kernel.run`` on a prepared run: the arrays are built once (``simulation.prepare``)."""
 
     def __init__(self, cfg: Config) -> None:
-        n = int(round(cfg.sim.duration / cfg.sim.dt)) + 1
-        t = np.arange(n) * cfg.sim.dt
         self.cfg = cfg
-        self.n = n
-        self.ref = _sim.reference(cfg, t)
-        self.packed = _sim._pack(cfg)
-        self.x0 = _sim._initial_state(cfg, self.ref)
-        self.m_obj, self.fext = _sim._disturbances(cfg, t)
-        self.noise = _sim._noise(cfg, n, None)
-        self.out = np.zeros((n, kernel.N_COLS))
+        self.prep = _sim.prepare(cfg)
+        self.n = self.prep.n
+        self.out = np.zeros((self.n, kernel.N_COLS))
 
     def __call__(self) -> float:
-        p, r, s = self.packed, self.ref, self.cfg.sim
-        x = self.x0.copy()
+        x = self.prep.x0.copy()
         filt = np.zeros(12)
         t0 = time.perf_counter()
-        status, rows, _ = kernel.run(
-            p["P"], p["Ph"], p["W"], p["K"], p["S"], x, filt, 0, self.n,
-            r["q"], r["qd"], r["qdd"], r["fdes"], self.noise, self.m_obj, self.fext, s.dt, s.substeps, self.out,
-        )  # fmt: skip
+        status, rows, _ = self.prep.run(x, filt, 0, self.n, self.out)
         wall = time.perf_counter() - t0
         if status != kernel.OK or rows != self.n:
             raise RuntimeError(f"dualarm benchmark run failed: status {status} after {rows} rows")
@@ -259,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
           f"Python {platform.python_version()} on {_cpu_name()}, {os.cpu_count()} logical CPUs")  # fmt: skip
     print(f"{repeats} repeats of a {duration:g} s run (dt = {base.sim.dt * 1e3:g} ms control step), "
           "compile excluded, dualarm and MuJoCo interleaved in one process")  # fmt: skip
-    print("dualarm step = plant (2 arms + object + contacts, RK4) + SMC controller + checks + 63-column row")
+    print("dualarm step = plant (2 arms + object + contacts, RK4) + SMC controller + checks + 96-column row")
     print("MuJoCo step  = plant only (same model, grasp as tendon springs, RK4), constant motor torque, no controller")
     summary = {}
     for nsub in dict.fromkeys((base.sim.substeps, 4)):  # the default, then 4 for reference
@@ -284,6 +275,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"\nwhole {duration:g} s default run, dualarm.simulate(Config()), median of {repeats}:")
     print(f"  whole call (reference + kernel + metrics) {np.median(total) * 1e3:8.2f} ms   min {total.min() * 1e3:.2f}")
     print(f"  SimResult.wall_time (kernel only)         {np.median(kern) * 1e3:8.2f} ms   min {kern.min() * 1e3:.2f}")
+    call_ratio = float(np.median(total / kern))  # paired: each call against its own kernel time
+    q25, q75 = np.percentile(total / kern, [25, 75])
+    print(f"  whole call / kernel, median of the paired ratios {call_ratio:.3f} (quartiles {q25:.3f}-{q75:.3f})")
 
     da2, ratio2 = summary[base.sim.substeps]
     run_ms = float(np.median(total)) * 1e3
@@ -298,8 +292,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  5 s run < {TARGET_RUN_MS:g} ms, whole call       {run_ms:8.2f} ms   {_verdict(ok)}")
         ok = kern_ms < TARGET_RUN_MS
         print(f"  5 s run < {TARGET_RUN_MS:g} ms, kernel only      {kern_ms:8.2f} ms   {_verdict(ok)}")
+        ok = call_ratio <= TARGET_CALL_RATIO
+        print(f"  simulate() <= {TARGET_CALL_RATIO:g} x kernel time      {call_ratio:8.3f} x    {_verdict(ok)}")
     else:
-        print(f"  5 s run < {TARGET_RUN_MS:g} ms: not evaluated, this run is {duration:g} s")
+        print(f"  5 s run targets (< {TARGET_RUN_MS:g} ms, simulate() <= {TARGET_CALL_RATIO:g} x kernel): not evaluated, "
+              f"this run is {duration:g} s")  # fmt: skip
     return 0
 
 

@@ -163,8 +163,12 @@ def test_lost_contact_fails_keeps_rows_and_metrics() -> None:
     assert m["fail_time"] == res.fail_time
     assert m["t_end"] == t[-1]
     # The metrics are those of the kept rows, recomputed from the series alone.
-    assert m["ise11"] == ise(t, res["e11"])
-    again = compute(res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time)
+    # numpy's trapezoid sums pairwise, the compiled pass in order: they agree to the
+    # round-off of ~160 terms (relative 1e-13 is ~500 ulp).
+    assert m["ise11"] == pytest.approx(ise(t, res["e11"]), rel=1e-13)
+    again = compute(
+        res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time, failure=res.failure
+    )
     for key, value in m.items():
         if isinstance(value, float) and math.isnan(value):
             assert math.isnan(again[key]), key

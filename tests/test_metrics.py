@@ -191,10 +191,14 @@ def test_grasp_metrics_dropouts_and_status() -> None:
     assert ok["status"] == "ok" and ok["lost_contact"] is False and math.isnan(ok["fail_time"])
 
     reason = "object dropped: contact 2 lost (penetration <= 0) at t = 0.9995 s"
-    bad = compute(df, Config(), status="failed", reason=reason, fail_time=0.9995)
-    assert bad["status"] == "failed"
+    bad = compute(df, Config(), status="failed", reason=reason, fail_time=0.9995, failure="contact_lost")
+    assert bad["status"] == "failed" and bad["failure"] == "contact_lost"
     assert bad["lost_contact"] is True
     assert bad["reason"] == reason
     assert bad["fail_time"] == pytest.approx(0.9995)
-    diverged = compute(df, Config(), status="failed", reason="state became non-finite", fail_time=0.5)
+    diverged = compute(
+        df, Config(), status="failed", reason="state became non-finite", fail_time=0.5, failure="diverged"
+    )
     assert diverged["lost_contact"] is False  # a divergence is not a drop
+    crossed = compute(df, Config(), status="failed", reason="end-effectors crossed", fail_time=0.5, failure="crossed")
+    assert crossed["lost_contact"] is True

@@ -30,7 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _mass, _solve_m, _trig
+from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _jdot_qd, _mass, _solve_m, _trig
 
 # W indices
 W_BX1, W_BX2, W_LEN, W_KE, W_CE, W_KT, W_CT, W_B1, W_B2, W_B3 = range(10)
@@ -59,22 +59,30 @@ LOST_CONTACT_2 = 2
 NONFINITE = 3
 CROSSED = 4  # d1 + d2 >= L: the end-effectors have passed through the object
 
-# Columns written by run(), one row per control step. The package-wide column scheme
-# (dualarm.simulation.COLUMNS) starts with these.
-KERNEL_COLUMNS = (
+# Columns written by run(), one row per control step: the package-wide column scheme
+# (dualarm.simulation.COLUMNS). The kernel copies each step's reference into the row and
+# writes the true tracking error, so a run's rows need no assembly afterwards.
+_IJ = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+COLUMNS = (
     ["t"]
-    + [f"q{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-    + [f"qd{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-    + [f"q{i}{j}_meas" for i in (1, 2) for j in (1, 2, 3)]
-    + [f"qd{i}{j}_meas" for i in (1, 2) for j in (1, 2, 3)]
-    + [f"tau{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-    + [f"s{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+    + [f"q{ij}" for ij in _IJ]
+    + [f"qd{ij}" for ij in _IJ]
+    + [f"q{ij}_meas" for ij in _IJ]
+    + [f"qd{ij}_meas" for ij in _IJ]
+    + [f"tau{ij}" for ij in _IJ]
+    + [f"s{ij}" for ij in _IJ]
     + [f"ee{i}_{c}" for i in (1, 2) for c in "xyz"]
     + [f"obj_{c}" for c in "xyz"]
     + [f"obj_v{c}" for c in "xyz"]
     + [f"f{i}_{c}" for i in (1, 2) for c in ("n", "ty", "tz")]
     + ["delta1", "delta2", "mu1", "mu2", "obj_mass"]
     + [f"fext_{c}" for c in "xyz"]
+    + [f"q{ij}_ref" for ij in _IJ]
+    + [f"qd{ij}_ref" for ij in _IJ]
+    + [f"qdd{ij}_ref" for ij in _IJ]
+    + [f"ee{i}_{c}_ref" for i in (1, 2) for c in "xyz"]
+    + [f"obj_{c}_ref" for c in "xyz"]
+    + [f"e{ij}" for ij in _IJ]
 )
 C_T = 0
 C_Q = 1
@@ -91,8 +99,14 @@ C_DELTA = 55
 C_MU = 57
 C_MASS = 59
 C_FEXT = 60
-N_COLS = 63
-assert len(KERNEL_COLUMNS) == N_COLS
+C_QREF = 63
+C_QDREF = 69
+C_QDDREF = 75
+C_EEREF = 81
+C_OBJREF = 87
+C_E = 90
+N_COLS = 96
+assert len(COLUMNS) == N_COLS
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -352,7 +366,7 @@ def rk4_step(P, W, x, tau, m_obj, fext, h, k1, k2, k3, k4, xt):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj, fext, dt, nsub, out):
+def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fdes, noise, m_obj, fext, dt, nsub, out):
     """Simulate control steps k0 .. k1-1; write one row per step into ``out``.
 
     The run can be split into chunks (for live streaming): ``x`` and ``filt`` carry
@@ -378,6 +392,10 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
         First step and one past the last step of this chunk.
     qref, qdref, qddref : ndarray, shape (n, 6)
         Reference joint angles [rad], rates, accelerations at the control instants.
+    eeref : ndarray, shape (n, 6)
+        End-effector commands [m] (copied into the rows).
+    objref : ndarray, shape (n, 3)
+        Object path [m] (copied into the rows).
     fdes : ndarray, shape (n, 6)
         Desired force of each arm on the object [N] (used with ``K_FF = 1``).
     noise : ndarray, shape (n, 6)
@@ -390,8 +408,8 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
         Control period [s].
     nsub : int
         RK4 substeps per control period.
-    out : ndarray, shape (n, 63)
-        Output rows, columns as :data:`KERNEL_COLUMNS`.
+    out : ndarray, shape (n, 96)
+        Output rows, columns as :data:`COLUMNS` (references and errors included).
 
     Returns
     -------
@@ -466,10 +484,16 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
             row[C_TAU + j] = tau[j]
             row[C_S + j] = sv[j]
             row[C_EE + j] = cs[10 + j]
+            row[C_QREF + j] = qref[k, j]
+            row[C_QDREF + j] = qdref[k, j]
+            row[C_QDDREF + j] = qddref[k, j]
+            row[C_EEREF + j] = eeref[k, j]
+            row[C_E + j] = qref[k, j] - x[j]
         for j in range(3):
             row[C_OBJ + j] = x[12 + j]
             row[C_OBJV + j] = x[15 + j]
             row[C_FEXT + j] = fext[k, j]
+            row[C_OBJREF + j] = objref[k, j]
         for arm in range(2):
             fn = cs[5 * arm + 4]
             row[C_F + 3 * arm] = fn
@@ -493,6 +517,118 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, fdes, noise, m_obj
     return OK, min(k1, n), -1.0
 
 
+# Status codes returned by reference_joints()
+REF_OK = 0
+REF_OUT_OF_REACH = 1
+REF_SINGULAR = 2
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def reference_joints(P, bx, elbow, pe, pv, pa, sing_tol, q, qd, qdd):
+    """Joint references of both arms from their end-effector targets (MODEL §1).
+
+    Closed-form IK, then ``qd = J^-1 v`` and ``qdd = J^-1 (a - Jdot qd)`` at every
+    instant. Both end-effector targets are the object path plus a constant offset, so
+    they share its velocity and acceleration.
+
+    Parameters
+    ----------
+    P : ndarray, shape (8,)
+        Arm parameters (:func:`dualarm.model.arm.arm_params`).
+    bx : ndarray, shape (2,)
+        Base x positions of arm 1 and arm 2 [m].
+    elbow : float
+        IK branch: -1 elbow up, +1 elbow down.
+    pe : ndarray, shape (n, 6)
+        End-effector targets [m] in the world frame, arm 1 then arm 2.
+    pv, pa : ndarray, shape (n, 3)
+        Their velocity [m/s] and acceleration [m/s^2].
+    sing_tol : float
+        Smallest ``|det J| / (l2 l3 (l2 + l3))`` allowed.
+    q, qd, qdd : ndarray, shape (n, 6)
+        Output joint references [rad, rad/s, rad/s^2].
+
+    Returns
+    -------
+    status, index, arm : int
+        REF_OK, or REF_OUT_OF_REACH / REF_SINGULAR with the first bad instant and the arm
+        (0 or 1) where it happened.
+    """
+    l1 = P[0]
+    l2 = P[1]
+    l3 = P[2]
+    scale = l2 * l3 * (l2 + l3)
+    n = pe.shape[0]
+    for arm in range(2):
+        o = 3 * arm
+        for k in range(n):
+            x = pe[k, o] - bx[arm]
+            y = pe[k, o + 1]
+            h = pe[k, o + 2] - l1
+            r = math.sqrt(x * x + y * y)
+            rho2 = r * r + h * h
+            D = (rho2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+            if D > 1.0 or D < -1.0:
+                return REF_OUT_OF_REACH, k, arm
+            # The angles by atan2; their sines and cosines from the same triangle, without
+            # evaluating sin and cos again: cos q3 = D, and q2 = alpha - beta with
+            # alpha = atan2(h, r), beta = atan2(l3 sin q3, l2 + l3 cos q3), both of length rho.
+            c3 = D
+            s3 = elbow * math.sqrt(1.0 - D * D)
+            q1 = math.atan2(y, x)
+            q3 = math.atan2(s3, c3)
+            kb1 = l2 + l3 * c3
+            kb2 = l3 * s3
+            q2 = math.atan2(h, r) - math.atan2(kb2, kb1)
+            c2 = (r * kb1 + h * kb2) / rho2  # kb1^2 + kb2^2 = rho2
+            s2 = (h * kb1 - r * kb2) / rho2
+            if r > 0.0:
+                c1 = x / r
+                s1 = y / r
+            else:
+                c1 = 1.0
+                s1 = 0.0
+            s23 = s2 * c3 + c2 * s3
+            c23 = c2 * c3 - s2 * s3
+            j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+            c00 = j11 * j22 - j12 * j21
+            c01 = j12 * j20 - j10 * j22
+            c02 = j10 * j21 - j11 * j20
+            det = j00 * c00 + j01 * c01 + j02 * c02
+            if abs(det) / scale < sing_tol:
+                return REF_SINGULAR, k, arm
+            # inverse by the adjugate: inv[i][j] = cofactor[j][i] / det
+            i00 = c00 / det
+            i01 = (j02 * j21 - j01 * j22) / det
+            i02 = (j01 * j12 - j02 * j11) / det
+            i10 = c01 / det
+            i11 = (j00 * j22 - j02 * j20) / det
+            i12 = (j02 * j10 - j00 * j12) / det
+            i20 = c02 / det
+            i21 = (j01 * j20 - j00 * j21) / det
+            i22 = (j00 * j11 - j01 * j10) / det
+            vx = pv[k, 0]
+            vy = pv[k, 1]
+            vz = pv[k, 2]
+            w1 = i00 * vx + i01 * vy + i02 * vz
+            w2 = i10 * vx + i11 * vy + i12 * vz
+            w3 = i20 * vx + i21 * vy + i22 * vz
+            ax, ay, az = _jdot_qd(P, s1, c1, s2, c2, s23, c23, w1, w2, w3)
+            ax = pa[k, 0] - ax
+            ay = pa[k, 1] - ay
+            az = pa[k, 2] - az
+            q[k, o] = q1
+            q[k, o + 1] = q2
+            q[k, o + 2] = q3
+            qd[k, o] = w1
+            qd[k, o + 1] = w2
+            qd[k, o + 2] = w3
+            qdd[k, o] = i00 * ax + i01 * ay + i02 * az
+            qdd[k, o + 1] = i10 * ax + i11 * ay + i12 * az
+            qdd[k, o + 2] = i20 * ax + i21 * ay + i22 * az
+    return REF_OK, 0, 0
+
+
 def _flush_stale_caches() -> None:
     """Drop the on-disk numba cache of these kernels when ``model/arm.py`` changed.
 
@@ -507,7 +643,7 @@ def _flush_stale_caches() -> None:
     from dualarm.model import arm as _arm
 
     digest = hashlib.sha256(Path(_arm.__file__).read_bytes()).hexdigest()
-    for f in (rhs, contacts, control, rk4_step, run):
+    for f in (rhs, contacts, control, rk4_step, run, reference_joints):
         cache_dir = getattr(getattr(f, "_cache", None), "_cache_path", None)
         if not cache_dir:
             continue

@@ -15,9 +15,11 @@ Units: metres, seconds.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from dualarm.config import PathConfig
 
@@ -28,6 +30,17 @@ class PathSample(NamedTuple):
     p: np.ndarray  # [m]
     v: np.ndarray  # [m/s]
     a: np.ndarray  # [m/s^2]
+
+
+@njit(cache=True)
+def _timing(t, total, lap_time, s, sd, sdd):
+    """Compiled core of :func:`timing_law`: fills s, sd, sdd (n,) at times t (n,)."""
+    for k in range(t.shape[0]):
+        inside = 0.0 <= t[k] <= lap_time
+        u = min(max(t[k] / lap_time, 0.0), 1.0)
+        s[k] = total * (10.0 * u**3 - 15.0 * u**4 + 6.0 * u**5)
+        sd[k] = total * (30.0 * u**2 - 60.0 * u**3 + 30.0 * u**4) / lap_time if inside else 0.0
+        sdd[k] = total * (60.0 * u - 180.0 * u**2 + 120.0 * u**3) / lap_time**2 if inside else 0.0
 
 
 def timing_law(t: np.ndarray, total: float, lap_time: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -47,11 +60,9 @@ def timing_law(t: np.ndarray, total: float, lap_time: float) -> tuple[np.ndarray
     s, sd, sdd : numpy.ndarray
         Shape (n,) each.
     """
-    u = np.clip(np.asarray(t, dtype=np.float64) / lap_time, 0.0, 1.0)
-    inside = (np.asarray(t) >= 0) & (np.asarray(t) <= lap_time)
-    s = total * (10 * u**3 - 15 * u**4 + 6 * u**5)
-    sd = np.where(inside, total * (30 * u**2 - 60 * u**3 + 30 * u**4) / lap_time, 0.0)
-    sdd = np.where(inside, total * (60 * u - 180 * u**2 + 120 * u**3) / lap_time**2, 0.0)
+    t = np.ascontiguousarray(np.atleast_1d(t), dtype=np.float64)
+    s, sd, sdd = np.empty_like(t), np.empty_like(t), np.empty_like(t)
+    _timing(t, float(total), float(lap_time), s, sd, sdd)
     return s, sd, sdd
 
 
@@ -85,6 +96,53 @@ def path_length(cfg: PathConfig) -> float:
     return float(sum(seg[1] for seg in _segments(cfg)))
 
 
+def _segment_arrays(cfg: PathConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The segments as arrays for :func:`_geometry`: kind (0 line, 1 arc), length [m], data (4 each)."""
+    segs = _segments(cfg)
+    kind = np.array([0 if k == "line" else 1 for k, _, _ in segs], dtype=np.int64)
+    length = np.array([float(length) for _, length, _ in segs])
+    data = np.array([[float(v) for v in d] for _, _, d in segs])
+    return kind, length, data
+
+
+@njit(cache=True)
+def _geometry(kind, length, data, s, pos, tan, curv):
+    """Compiled core of :func:`geometry`: fills pos, tan, curv (n, 3) for arc lengths s (n,).
+
+    Segment i covers ``[start_i, start_i + length_i)``, the last one its end too.
+    """
+    nseg = kind.shape[0]
+    for k in range(s.shape[0]):
+        sk = s[k]
+        start = 0.0
+        i = 0
+        while i < nseg - 1 and sk >= start + length[i]:
+            start += length[i]
+            i += 1
+        ls = sk - start
+        pos[k, 2] = 0.0
+        tan[k, 2] = 0.0
+        curv[k, 2] = 0.0
+        if kind[i] == 0:
+            pos[k, 0] = data[i, 0] + data[i, 2] * ls
+            pos[k, 1] = data[i, 1] + data[i, 3] * ls
+            tan[k, 0] = data[i, 2]
+            tan[k, 1] = data[i, 3]
+            curv[k, 0] = 0.0
+            curv[k, 1] = 0.0
+        else:
+            rad = data[i, 2]
+            phi = data[i, 3] + ls / rad
+            c = math.cos(phi)
+            sn = math.sin(phi)
+            pos[k, 0] = data[i, 0] + rad * c
+            pos[k, 1] = data[i, 1] + rad * sn
+            tan[k, 0] = -sn
+            tan[k, 1] = c
+            curv[k, 0] = -c / rad
+            curv[k, 1] = -sn / rad
+
+
 def geometry(cfg: PathConfig, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, unit tangent and curvature vector at arc lengths s.
 
@@ -100,34 +158,32 @@ def geometry(cfg: PathConfig, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
         Shape (n, 3) each: position relative to the centre [m], unit tangent [-], and
         curvature vector d(tangent)/ds [1/m].
     """
-    s = np.asarray(s, dtype=np.float64)
+    s = np.ascontiguousarray(s, dtype=np.float64)
     n = s.shape[0]
-    pos = np.zeros((n, 3))
-    tan = np.zeros((n, 3))
-    curv = np.zeros((n, 3))
-    start = 0.0
-    segs = _segments(cfg)
-    for i, (kind, length, data) in enumerate(segs):
-        last = i == len(segs) - 1
-        mask = (s >= start) & ((s <= start + length) if last else (s < start + length))
-        ls = s[mask] - start
-        if kind == "line":
-            x0, y0, dx, dy = data
-            pos[mask, 0] = x0 + dx * ls
-            pos[mask, 1] = y0 + dy * ls
-            tan[mask, 0] = dx
-            tan[mask, 1] = dy
-        else:
-            cx, cy, rad, phi0 = data
-            phi = phi0 + ls / rad
-            pos[mask, 0] = cx + rad * np.cos(phi)
-            pos[mask, 1] = cy + rad * np.sin(phi)
-            tan[mask, 0] = -np.sin(phi)
-            tan[mask, 1] = np.cos(phi)
-            curv[mask, 0] = -np.cos(phi) / rad
-            curv[mask, 1] = -np.sin(phi) / rad
-        start += length
+    pos = np.empty((n, 3))
+    tan = np.empty((n, 3))
+    curv = np.empty((n, 3))
+    _geometry(*_segment_arrays(cfg), s, pos, tan, curv)
     return pos, tan, curv
+
+
+@njit(cache=True)
+def _sample(kind, length, data, total, lap_time, center, t, p, v, a):
+    """Compiled core of :func:`sample`: fills p, v, a (n, 3) at times t (n,)."""
+    n = t.shape[0]
+    s = np.empty(n)
+    sd = np.empty(n)
+    sdd = np.empty(n)
+    _timing(t, total, lap_time, s, sd, sdd)
+    for k in range(n):
+        s[k] = min(max(s[k], 0.0), total)
+    _geometry(kind, length, data, s, p, v, a)  # p <- position, v <- tangent, a <- curvature
+    for k in range(n):
+        for c in range(3):
+            tangent = v[k, c]
+            v[k, c] = tangent * sd[k]
+            a[k, c] = tangent * sdd[k] + a[k, c] * sd[k] * sd[k]
+            p[k, c] += center[c]
 
 
 def sample(cfg: PathConfig, t: np.ndarray) -> PathSample:
@@ -145,10 +201,9 @@ def sample(cfg: PathConfig, t: np.ndarray) -> PathSample:
         World-frame p [m], v [m/s], a [m/s^2], each shape (n, 3). With
         ``v = tangent sd`` and ``a = tangent sdd + curvature sd^2``.
     """
-    total = path_length(cfg)
-    s, sd, sdd = timing_law(t, total, cfg.lap_time)
-    pos, tan, curv = geometry(cfg, np.clip(s, 0.0, total))
-    p = pos + np.asarray(cfg.center)
-    v = tan * sd[:, None]
-    a = tan * sdd[:, None] + curv * (sd**2)[:, None]
+    t = np.ascontiguousarray(np.atleast_1d(t), dtype=np.float64)
+    n = t.shape[0]
+    p, v, a = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    center = np.asarray(cfg.center, dtype=np.float64)
+    _sample(*_segment_arrays(cfg), path_length(cfg), float(cfg.lap_time), center, t, p, v, a)
     return PathSample(p, v, a)

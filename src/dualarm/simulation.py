@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from dualarm import kernel
 from dualarm.config import Config
@@ -41,15 +40,8 @@ from dualarm.model.arm import KinematicsError
 from dualarm.paths import sample
 
 JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-REF_COLUMNS = (
-    [f"q{ij}_ref" for ij in JOINTS]
-    + [f"qd{ij}_ref" for ij in JOINTS]
-    + [f"qdd{ij}_ref" for ij in JOINTS]
-    + [f"ee{i}_{c}_ref" for i in (1, 2) for c in "xyz"]
-    + [f"obj_{c}_ref" for c in "xyz"]
-)
-ERROR_COLUMNS = [f"e{ij}" for ij in JOINTS]
-COLUMNS = list(kernel.KERNEL_COLUMNS) + REF_COLUMNS + ERROR_COLUMNS
+#: The column scheme of every run's rows (see the module docstring).
+COLUMNS = list(kernel.COLUMNS)
 
 # Smallest |det J| / (l2 l3 (l2 + l3)) allowed along a reference: below this the
 # joint rates q_d = J^-1 p_d are dominated by the singularity. det J = -r l2 l3 sin q3,
@@ -80,6 +72,8 @@ class SimResult:
         Time [s] of the failure (e.g. the drop time).
     wall_time : float
         Seconds spent in the compiled kernel.
+    failure : str
+        What ended a failed run: ``contact_lost``, ``crossed`` or ``diverged``; empty if ok.
     metrics : dict
         Metrics of MODEL §8 (see :func:`dualarm.metrics.compute`).
     """
@@ -92,6 +86,7 @@ class SimResult:
     fail_time: float | None = None
     wall_time: float = 0.0
     metrics: dict[str, Any] = field(default_factory=dict)
+    failure: str = ""
 
     @property
     def t(self) -> np.ndarray:
@@ -109,8 +104,10 @@ class SimResult:
         except ValueError:
             raise KeyError(f"no signal {name!r}; see SimResult.columns") from None
 
-    def to_pandas(self) -> pd.DataFrame:
-        """The time series as a DataFrame with the documented column names."""
+    def to_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame` with the documented column names."""
+        import pandas as pd
+
         return pd.DataFrame(self.data, columns=self.columns)
 
 
@@ -140,7 +137,8 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
         the arm, the point, the time and the reason.
     """
     if t is None:
-        t = np.arange(int(round(cfg.sim.duration / cfg.sim.dt)) + 1) * cfg.sim.dt
+        t = np.arange(n_steps(cfg)) * cfg.sim.dt
+    t = np.ascontiguousarray(t, dtype=np.float64)
     arm = cfg.arm
     g = cfg.sim.gravity
     path = sample(cfg.path, t)
@@ -148,47 +146,48 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
     delta_d = cfg.object.squeeze_force / cfg.object.k_e
     reach = 0.5 * cfg.object.length - delta_d
     sag = m_hat * g / (2.0 * cfg.object.k_t)  # static stretch of each tangential spring
-    bases = (np.array([-arm.base_separation / 2, 0.0, 0.0]), np.array([arm.base_separation / 2, 0.0, 0.0]))
-    out = {"obj": path.p}
-    q, qd, qdd, ee = [], [], [], []
-    for idx, (sign, base) in enumerate(zip((-1.0, 1.0), bases, strict=True)):
-        pe = path.p + np.array([sign * reach, 0.0, sag])
-        rel = pe - base
-        try:
-            qi = armmod.ik(rel, arm)
-        except KinematicsError as exc:
-            k = exc.index[0]  # the first unreachable instant
-            raise KinematicsError(
-                f"arm {idx + 1}: target {np.round(pe[k], 4).tolist()} m at t = {t[k]:.3f} s is out of reach ({exc})"
-            ) from None
-        J = armmod.jacobian(qi, arm)
-        det = np.linalg.det(J)
+    n = t.shape[0]
+    ee = np.empty((n, 6))
+    ee[:, 0:3] = path.p
+    ee[:, 0] -= reach
+    ee[:, 3:6] = path.p
+    ee[:, 3] += reach
+    ee[:, 2] += sag
+    ee[:, 5] += sag
+    q, qd, qdd = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    bx = np.array([-arm.base_separation / 2, arm.base_separation / 2])
+    status, k, i = kernel.reference_joints(
+        armmod.arm_params(arm, g), bx, float(arm.elbow), ee, path.v, path.a, SINGULARITY_TOL, q, qd, qdd
+    )
+    if status != kernel.REF_OK:
+        target = ee[k, 3 * i : 3 * i + 3]
+        where = f"arm {i + 1}: target {np.round(target, 4).tolist()} m at t = {t[k]:.3f} s"
+        if status == kernel.REF_OUT_OF_REACH:
+            rel = target - np.array([bx[i], 0.0, 0.0])
+            try:
+                armmod.ik(rel, arm)  # raises with the distance from the shoulder
+            except KinematicsError as exc:
+                raise KinematicsError(f"{where} is out of reach ({exc})", index=(int(k),)) from None
         scale = arm.l2 * arm.l3 * (arm.l2 + arm.l3)
-        near = np.abs(det) / scale < SINGULARITY_TOL
-        if np.any(near):
-            k = int(np.argmax(near))
-            raise KinematicsError(
-                f"arm {idx + 1}: target {np.round(pe[k], 4).tolist()} m at t = {t[k]:.3f} s is too close to a "
-                f"singularity (|det J| = {abs(det[k]):.2e} m^3, arm stretched, folded or over its yaw axis)"
-            )
-        qdi = np.linalg.solve(J, path.v[..., None])[..., 0]
-        jdq = armmod.jacobian_dot_qd(qi, qdi, arm)
-        qddi = np.linalg.solve(J, (path.a - jdq)[..., None])[..., 0]
-        q.append(qi)
-        qd.append(qdi)
-        qdd.append(qddi)
-        ee.append(pe)
-    out["q"] = np.hstack(q)
-    out["qd"] = np.hstack(qd)
-    out["qdd"] = np.hstack(qdd)
-    out["ee"] = np.hstack(ee)
+        raise KinematicsError(
+            f"{where} is too close to a singularity (|det J| below {SINGULARITY_TOL * scale:.2e} m^3, "
+            "arm stretched, folded or over its yaw axis)",
+            index=(int(k),),
+        )
     # Desired force of each arm on the object: the squeeze plus half the inertial and
     # gravity load of the (estimated) payload.
     load = 0.5 * m_hat * (path.a + np.array([0.0, 0.0, g]))
-    f1 = load + np.array([cfg.object.squeeze_force, 0.0, 0.0])
-    f2 = load - np.array([cfg.object.squeeze_force, 0.0, 0.0])
-    out["fdes"] = np.hstack([f1, f2])
-    return out
+    fdes = np.empty((n, 6))
+    fdes[:, 0:3] = load
+    fdes[:, 3:6] = load
+    fdes[:, 0] += cfg.object.squeeze_force
+    fdes[:, 3] -= cfg.object.squeeze_force
+    return {"obj": path.p, "ee": ee, "q": q, "qd": qd, "qdd": qdd, "fdes": fdes}
+
+
+def n_steps(cfg: Config) -> int:
+    """Control instants of a run: ``round(duration / dt) + 1`` (t = 0 included)."""
+    return int(round(cfg.sim.duration / cfg.sim.dt)) + 1
 
 
 def _pack(cfg: Config) -> dict[str, np.ndarray]:
@@ -266,28 +265,83 @@ def _noise(cfg: Config, n: int, rng: np.random.Generator | None) -> np.ndarray:
     return rng.normal(0.0, cfg.noise.sigma, size=(n, 6))
 
 
-_REASONS = {
-    kernel.LOST_CONTACT_1: "object dropped: contact 1 lost (penetration <= 0)",
-    kernel.LOST_CONTACT_2: "object dropped: contact 2 lost (penetration <= 0)",
-    kernel.NONFINITE: "state became non-finite (the integration diverged)",
-    kernel.CROSSED: "object dropped: the end-effectors crossed inside the object (delta1 + delta2 >= L_o)",
+#: Kernel status -> (failure kind, reason); the kind goes into the metrics (``failure``).
+_FAILURES = {
+    kernel.LOST_CONTACT_1: ("contact_lost", "object dropped: contact 1 lost (penetration <= 0)"),
+    kernel.LOST_CONTACT_2: ("contact_lost", "object dropped: contact 2 lost (penetration <= 0)"),
+    kernel.NONFINITE: ("diverged", "state became non-finite (the integration diverged)"),
+    kernel.CROSSED: ("crossed", "object dropped: the end-effectors crossed inside the object (delta1 + delta2 >= L_o)"),
 }
 
 
-def _assemble(out: np.ndarray, ref: dict[str, np.ndarray], k0: int, k1: int) -> np.ndarray:
-    """Rows k0..k1-1 of the full column scheme (kernel output, references, errors)."""
-    sl = slice(k0, k1)
-    return np.hstack(
-        [
-            out[sl],
-            ref["q"][sl],
-            ref["qd"][sl],
-            ref["qdd"][sl],
-            ref["ee"][sl],
-            ref["obj"][sl],
-            ref["q"][sl] - out[sl, kernel.C_Q : kernel.C_Q + 6],
-        ]
-    )
+def reference_key(cfg: Config) -> tuple:
+    """What :func:`reference` depends on: runs with equal keys share one reference.
+
+    The path, the arms, the object and the (estimated) payload, the time grid and
+    gravity; not the controller, the noise, the disturbance or the seed.
+    """
+    s = cfg.sim
+    return (cfg.path, cfg.arm, cfg.object, cfg.payload, cfg.uncertainty.payload_scale, s.duration, s.dt, s.gravity)
+
+
+@dataclass
+class Prepared:
+    """Everything the kernel needs for one run, built from its configuration.
+
+    Attributes
+    ----------
+    ref : dict of ndarray
+        :func:`reference` at the control instants.
+    params : dict of ndarray
+        The kernel's parameter vectors (``P``, ``Ph``, ``W``, ``K``, ``S``).
+    x0 : ndarray, shape (18,)
+        Initial state.
+    m_obj : ndarray, shape (n,)
+        Object mass [kg] over each control period.
+    fext : ndarray, shape (n, 3)
+        External force on the object [N] over each control period.
+    noise : ndarray, shape (n, 6)
+        Angle noise [rad] at each control instant.
+    """
+
+    cfg: Config
+    ref: dict[str, np.ndarray]
+    params: dict[str, np.ndarray]
+    x0: np.ndarray
+    m_obj: np.ndarray
+    fext: np.ndarray
+    noise: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return self.m_obj.shape[0]
+
+    def run(self, x: np.ndarray, filt: np.ndarray, k0: int, k1: int, out: np.ndarray) -> tuple[int, int, float]:
+        """Steps k0 .. k1-1 through :func:`dualarm.kernel.run`; returns (status, rows, t_fail)."""
+        p, r, s = self.params, self.ref, self.cfg.sim
+        return kernel.run(
+            p["P"], p["Ph"], p["W"], p["K"], p["S"], x, filt, k0, k1, r["q"], r["qd"], r["qdd"], r["ee"],
+            r["obj"], r["fdes"], self.noise, self.m_obj, self.fext, s.dt, s.substeps, out,
+        )  # fmt: skip
+
+
+def prepare(cfg: Config, rng: np.random.Generator | None = None, ref: dict[str, np.ndarray] | None = None) -> Prepared:
+    """Build the kernel's inputs for one run (see :class:`Prepared`).
+
+    Parameters
+    ----------
+    cfg : Config
+    rng : numpy.random.Generator, optional
+        Noise generator; ``numpy.random.default_rng(cfg.sim.seed)`` by default.
+    ref : dict, optional
+        ``reference(cfg)``, if already computed (for a run with the same
+        :func:`reference_key`); computed here otherwise.
+    """
+    n = n_steps(cfg)
+    t = np.arange(n) * cfg.sim.dt
+    ref = reference(cfg, t) if ref is None else ref
+    m_obj, fext = _disturbances(cfg, t)
+    return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, _noise(cfg, n, rng))
 
 
 def simulate(
@@ -295,6 +349,7 @@ def simulate(
     rng: np.random.Generator | None = None,
     on_chunk: Callable[[np.ndarray], None] | None = None,
     chunk_steps: int | None = None,
+    ref: dict[str, np.ndarray] | None = None,
 ) -> SimResult:
     """Run one simulation.
 
@@ -306,10 +361,14 @@ def simulate(
         Noise generator; by default ``numpy.random.default_rng(config.sim.seed)``.
     on_chunk : callable, optional
         Called after every chunk with the new rows, shape (rows, len(COLUMNS)), in the
-        column order of :data:`COLUMNS` (live streaming to a viewer).
+        column order of :data:`COLUMNS` (live streaming to a viewer). The rows are a
+        view of the result's buffer: copy them to keep them past the call.
     chunk_steps : int, optional
         Control steps per chunk; the whole run in one chunk if omitted. Chunking does
         not change the result.
+    ref : dict, optional
+        ``reference(config)`` if already computed, e.g. shared by the runs of a sweep
+        that have the same :func:`reference_key`.
 
     Returns
     -------
@@ -326,39 +385,35 @@ def simulate(
     from dualarm.metrics import compute
 
     cfg = config if config is not None else Config()
-    n = int(round(cfg.sim.duration / cfg.sim.dt)) + 1
-    t = np.arange(n) * cfg.sim.dt
-    ref = reference(cfg, t)
-    packed = _pack(cfg)
-    x0 = _initial_state(cfg, ref)
-    m_obj, fext = _disturbances(cfg, t)
-    noise = _noise(cfg, n, rng)
-    out = np.zeros((n, kernel.N_COLS))
-    x = x0.copy()
+    prep = prepare(cfg, rng, ref)
+    n = prep.n
+    out = np.empty((n, kernel.N_COLS))
+    x = prep.x0.copy()
     filt = np.zeros(12)
     step = n if chunk_steps is None else max(1, int(chunk_steps))
     status, rows, t_fail = kernel.OK, 0, -1.0
-    t0 = time.perf_counter()
+    wall = 0.0
     for k0 in range(0, n, step):
         k1 = min(n, k0 + step)
-        status, rows, t_fail = kernel.run(
-            packed["P"], packed["Ph"], packed["W"], packed["K"], packed["S"], x, filt, k0, k1,
-            ref["q"], ref["qd"], ref["qdd"], ref["fdes"], noise, m_obj, fext, cfg.sim.dt, cfg.sim.substeps, out,
-        )  # fmt: skip
+        t0 = time.perf_counter()
+        status, rows, t_fail = prep.run(x, filt, k0, k1, out)
+        wall += time.perf_counter() - t0
         if on_chunk is not None:
-            on_chunk(_assemble(out, ref, k0, int(rows)))
+            on_chunk(out[k0 : int(rows)])
         if status != kernel.OK:
             break
-    wall = time.perf_counter() - t0
-    data = _assemble(out, ref, 0, int(rows))
+    failure, why = _FAILURES.get(int(status), ("", ""))
     res = SimResult(
         config=cfg,
-        data=data,
+        data=out[: int(rows)],
         columns=list(COLUMNS),
         status="ok" if status == kernel.OK else "failed",
-        reason="" if status == kernel.OK else f"{_REASONS[int(status)]} at t = {t_fail:.4f} s",
+        reason="" if status == kernel.OK else f"{why} at t = {t_fail:.4f} s",
         fail_time=None if status == kernel.OK else float(t_fail),
         wall_time=wall,
+        failure=failure,
     )
-    res.metrics = compute(res.to_pandas(), cfg, status=res.status, reason=res.reason, fail_time=res.fail_time)
+    res.metrics = compute(
+        res.data, cfg, status=res.status, reason=res.reason, fail_time=res.fail_time, failure=res.failure
+    )
     return res
