@@ -1,7 +1,7 @@
 # dualarm: the primary config of the `dualarm` command (Hydra).
 #
 # Every numeric default lives once, in the dataclasses of src/dualarm/config.py;
-# `dualarm_schema` (registered by src/dualarm/schema.py) types every key, so an
+# `dualarm_schema` (registered by src/dualarm/cli/schema.py) types every key, so an
 # unknown key or a wrong type fails when the config is composed, and an
 # out-of-range value fails when it is converted to dualarm.Config.
 # The options below only name themselves and state what they change.
@@ -17,12 +17,12 @@ defaults:
   - uncertainty: none
   - sim: default
   - rerun: save
+  - override hydra/launcher: dualarm  # the engine (hydra_plugins.dualarm_launcher); basic, joblib, ray, submitit also work
+  - override hydra/sweeper: dualarm   # Hydra's basic sweeper, with the batch check done by dualarm's planner
   - _self_
 
-out_root: results  # every run writes <out_root>/<study>/<run name>/
-study: runs        # the study folder; dualarm-study sets it to the study's name
-force: false       # re-run runs that are already complete with the same config
-timeseries: true   # write timeseries.parquet beside metrics.parquet
+# The run settings (out_root, study, force, timeseries, limits) and their defaults are
+# in the schema, src/dualarm/cli/schema.py: every run writes <out_root>/<study>/<run name>/.
 
 hydra:
   job:
@@ -40,10 +40,13 @@ hydra:
       dualarm: two cooperating 3-DOF arms carrying an object, under SMC or PD control.
 
         dualarm path=square controller=pd                 one run
-        dualarm -m path=circle,square controller=smc,pd   a sweep (add hydra/launcher=joblib for parallel jobs)
+        dualarm -m path=circle,square controller=smc,pd   a sweep, on every core (hydra.launcher.n_jobs=N)
         dualarm payload.mass=2 sim.duration=8             override any value
-        dualarm-study paper_table2 [--jobs 2]             a named study (experiments/)
+        dualarm-study paper_table2 [--jobs 2]             a named study (experiments/), ending in its report
 
-      Results: <out_root>/<study>/<choices>/{timeseries,metrics}.parquet (default results/runs/).
+      Results (default results/runs/):
+        <out_root>/<study>/metrics.parquet                 the metrics table, one row per run
+        <out_root>/<study>/<run>/timeseries.parquet        one row per control step (timeseries=true)
+        <out_root>/<study>/<run>/recording.rrd             the Rerun recording (rerun=save; open with `rerun FILE`)
     footer: |-
       Use --cfg job to print the resolved config, --hydra-help for Hydra's own options.

@@ -17,6 +17,7 @@ the key (``payload.mass``) and the problem, before any simulation starts.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -39,6 +40,12 @@ class ConfigError(ValueError):
         self.key = key
         self.problem = problem
         super().__init__(f"{key}: {problem}")
+
+
+@functools.lru_cache(maxsize=4096)
+def _group_dict(group: Any) -> dict[str, Any]:
+    """One group's fields as plain values (tuples as lists); cached per (frozen, hashable) group."""
+    return {f.name: list(v) if isinstance(v := getattr(group, f.name), tuple) else v for f in dataclasses.fields(group)}
 
 
 def _vec3(obj: Any, name: str, key: str) -> None:
@@ -345,15 +352,11 @@ class Config:
 
     def to_dict(self) -> dict[str, Any]:
         """The configuration as plain nested dicts and lists (JSON-serialisable)."""
-
-        def plain(v: Any) -> Any:
-            if isinstance(v, dict):
-                return {k: plain(x) for k, x in v.items()}
-            if isinstance(v, (list, tuple)):
-                return [plain(x) for x in v]
-            return v
-
-        return plain(dataclasses.asdict(self))
+        out = {}
+        for f in dataclasses.fields(self):
+            cached = _group_dict(getattr(self, f.name))  # groups repeat across the runs of a sweep
+            out[f.name] = {k: list(v) if isinstance(v, list) else v for k, v in cached.items()}
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Config:

@@ -1,44 +1,61 @@
 """Parquet results: the one module that writes and reads what runs produce.
 
-A run folder holds:
+The results of a study folder (``<out_root>/<study>/``, names in :mod:`dualarm.locations`):
 
-- ``timeseries.parquet``: one row per control step, the column scheme of
-  :mod:`dualarm.simulation`;
-- ``metrics.parquet``: one row, the run's choices (path, controller, disturbance, noise,
-  payload, uncertainty, object, seed) beside every metric of :mod:`dualarm.metrics`,
-  plus ``run_id``, ``config_hash``, ``status`` and ``reason``.
+- ``metrics.parquet``: **the study's metrics table**, one row per run: its id and folder,
+  its choices (path, controller, ..., seed), every value of its resolved configuration
+  as a column named by its key (``controller.eps``, ``sim.dt``; vectors as lists), every
+  metric of :mod:`dualarm.metrics`, and the run's provenance (package version, command,
+  value overrides, finish time, the whole config as JSON). Any Parquet reader reads it as
+  one table: ``pyarrow.parquet.read_table``, DuckDB's ``read_parquet`` or polars'
+  ``read_parquet``, with no dualarm code.
+- ``<run>/timeseries.parquet``: one row per control step (the column scheme of
+  :mod:`dualarm.simulation`), reached from the table by ``run_dir`` (the folder, relative
+  to the study) or ``run_id``.
+- ``.parts/*.parquet``: rows of runs that are complete but not yet merged into the table
+  (a sweep in progress, or one that was killed). :func:`consolidate` merges them, under
+  the study's lock; :func:`read_study` reads the table and the parts together.
 
-Both files carry, in their Arrow schema metadata, ``dualarm.config`` (the resolved
-configuration as JSON), ``dualarm.version``, ``dualarm.run_id`` and any extra
-metadata the caller passes (e.g. ``dualarm.command``).
+Every file carries, in its Arrow schema metadata, ``dualarm.version`` and, for a time
+series, ``dualarm.config`` (the resolved configuration as JSON) and ``dualarm.run_id``.
 
-Writes are atomic: each file is written to a temporary name in the same folder and
-renamed into place; ``metrics.parquet`` is written last, so its presence marks a
-complete run. A run whose ``metrics.parquet`` is missing is incomplete.
+Writes are atomic: each file is written under a hidden temporary name in its folder
+(``.<name>.<host>.<pid>.<token>.tmp``) and renamed into place, with the permissions the
+process's umask gives (not the 0600 of a bare temporary file). A run's row is written
+only after its time series, so a row marks a complete run.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
-import tempfile
+import secrets
+import socket
+import time
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
 from dualarm.config import Config
+from dualarm.locations import LOCK, METRICS, PARTS_DIR, TIMESERIES
 
-TIMESERIES = "timeseries.parquet"
-METRICS = "metrics.parquet"
 META_CONFIG = b"dualarm.config"
 META_VERSION = b"dualarm.version"
 META_RUN_ID = b"dualarm.run_id"
 META_PREFIX = "dualarm."
+HOST = socket.gethostname()
+
+#: Columns that identify a run and where it came from (first in every table row).
+ID_COLUMNS = ("run_id", "run_dir", "study", "scenario")
+#: The choice columns: the option name of every group, and the seed.
+CHOICE_COLUMNS = ("path", "controller", "disturbance", "noise", "payload", "uncertainty", "object", "seed")
 
 
 class ResultsError(RuntimeError):
@@ -46,7 +63,7 @@ class ResultsError(RuntimeError):
 
 
 def config_hash(config: Config) -> str:
-    """Short stable hash of a resolved configuration (16 hex digits)."""
+    """Short stable hash of a resolved configuration (16 hex digits); a run's id."""
     text = json.dumps(config.to_dict(), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -57,7 +74,98 @@ def _version() -> str:
     return __version__
 
 
-def _metadata(config: Config, run_id: str, extra: dict[str, str] | None) -> dict[bytes, bytes]:
+# --------------------------------------------------------------------------- atomic files
+
+
+def _file_mode() -> int:
+    """The mode a new file gets under this process's umask (0644 under umask 022)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+_MODE = _file_mode()
+
+
+def temporary_name(path: Path) -> Path:
+    """A hidden temporary name beside ``path`` that names this host and process."""
+    return path.with_name(f".{path.name}.{HOST}.{os.getpid()}.{secrets.token_hex(3)}.tmp")
+
+
+@contextlib.contextmanager
+def atomic_file(path: str | Path) -> Iterator[Path]:
+    """Write ``path`` through a temporary file renamed into place on success.
+
+    Yields the temporary path; on an exception the temporary file is removed and
+    ``path`` is left as it was. The file gets the umask's permissions.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temporary_name(path)
+    try:
+        yield tmp
+        os.chmod(tmp, _MODE)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_table_atomic(
+    table: pa.Table | Any,
+    path: str | Path,
+    metadata: Mapping[bytes, bytes] | None = None,
+    use_dictionary: bool = True,
+) -> None:
+    """Write a table to Parquet at ``path`` atomically, with schema metadata.
+
+    Parameters
+    ----------
+    table : pyarrow.Table or pandas.DataFrame
+    path : path
+        Final file name.
+    metadata : mapping of bytes to bytes, optional
+        Added to the Arrow schema metadata.
+    use_dictionary : bool
+        Parquet dictionary encoding. Off for float time series: it saves nothing on
+        them and costs two thirds of the write time.
+    """
+    if not isinstance(table, pa.Table):
+        table = pa.Table.from_pandas(table, preserve_index=False)
+    if metadata:
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
+    with atomic_file(path) as tmp:
+        pq.write_table(table, tmp, use_dictionary=use_dictionary)
+
+
+def dead_temporaries(folder: str | Path) -> list[Path]:
+    """Temporary files below ``folder`` left by processes of this host that are gone."""
+    out = []
+    for tmp in Path(folder).rglob(".*.tmp"):
+        parts = tmp.name.rsplit(".", 4)  # .<name>.<host>.<pid>.<token>.tmp
+        if len(parts) != 5 or not parts[2].isdigit():
+            continue
+        if parts[1] == HOST and not pid_alive(int(parts[2])):
+            out.append(tmp)
+    return out
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether a process of this host with this pid exists."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+# --------------------------------------------------------------------------- time series
+
+
+def metadata(config: Config, run_id: str, extra: Mapping[str, str] | None = None) -> dict[bytes, bytes]:
+    """The schema metadata of a run's files: config, version, run id and extras (``dualarm.<key>``)."""
     meta = {
         META_CONFIG: json.dumps(config.to_dict(), sort_keys=True).encode(),
         META_VERSION: _version().encode(),
@@ -66,36 +174,6 @@ def _metadata(config: Config, run_id: str, extra: dict[str, str] | None) -> dict
     for key, value in (extra or {}).items():
         meta[(META_PREFIX + key).encode()] = str(value).encode()
     return meta
-
-
-def write_table_atomic(
-    df: pd.DataFrame | pa.Table, path: Path, metadata: dict[bytes, bytes], use_dictionary: bool = True
-) -> None:
-    """Write a table to Parquet at ``path`` atomically, with schema metadata.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame or pyarrow.Table
-    path : pathlib.Path
-        Final file name; a temporary file in the same folder is renamed onto it.
-    metadata : dict of bytes to bytes
-        Added to the Arrow schema metadata.
-    use_dictionary : bool
-        Parquet dictionary encoding. Off for float time series: it saves nothing on
-        them and costs two thirds of the write time.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    table = df if isinstance(df, pa.Table) else pa.Table.from_pandas(df, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp, use_dictionary=use_dictionary)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def timeseries_table(result: Any) -> pa.Table:
@@ -108,40 +186,14 @@ def timeseries_table(result: Any) -> pa.Table:
     return pa.Table.from_arrays([pa.array(c) for c in cols], names=list(result.columns))
 
 
-def metrics_row(result: Any, run_id: str) -> pd.DataFrame:
-    """The one-row metrics table of a :class:`~dualarm.simulation.SimResult`."""
-    row: dict[str, Any] = dict(result.config.choices)
-    row["seed"] = int(result.config.sim.seed)
-    row["run_id"] = run_id
-    row["config_hash"] = config_hash(result.config)
-    row.update(result.metrics)
-    return pd.DataFrame([row])
-
-
-def write_run(
-    run_dir: str | Path, result: Any, run_id: str, extra_meta: dict[str, str] | None = None, timeseries: bool = True
-) -> None:
-    """Write a run's time series and metrics into ``run_dir``.
-
-    Parameters
-    ----------
-    run_dir : path
-        The run's folder (created if needed).
-    result : SimResult
-        What :func:`dualarm.simulate` returned (failed runs included: their partial
-        time series is kept and the metrics row has ``status = "failed"``).
-    run_id : str
-        Unique id of the run (also the Rerun recording id).
-    extra_meta : dict, optional
-        More metadata, stored under ``dualarm.<key>`` (e.g. ``command``).
-    timeseries : bool
-        Write ``timeseries.parquet`` too (always, unless a large study turns it off).
-    """
-    run_dir = Path(run_dir)
-    meta = _metadata(result.config, run_id, extra_meta)
-    if timeseries:
-        write_table_atomic(timeseries_table(result), run_dir / TIMESERIES, meta, use_dictionary=False)
-    write_table_atomic(metrics_row(result, run_id), run_dir / METRICS, meta)
+def write_timeseries(
+    run_dir: str | Path, result: Any, run_id: str, extra_meta: Mapping[str, str] | None = None
+) -> Path:
+    """Write ``<run_dir>/timeseries.parquet`` atomically; returns its path."""
+    path = Path(run_dir) / TIMESERIES
+    meta = metadata(result.config, run_id, extra_meta)
+    write_table_atomic(timeseries_table(result), path, meta, use_dictionary=False)
+    return path
 
 
 def read_meta(path: str | Path) -> dict[str, Any]:
@@ -168,8 +220,8 @@ def read_meta(path: str | Path) -> dict[str, Any]:
     return meta
 
 
-def read_timeseries(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """A run's time series and its metadata (see :func:`read_meta`)."""
+def read_timeseries(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """A run's time series (a :class:`pandas.DataFrame`) and its metadata (see :func:`read_meta`)."""
     path = Path(path)
     if path.is_dir():
         path = path / TIMESERIES
@@ -177,54 +229,262 @@ def read_timeseries(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     return pq.read_table(path).to_pandas(), meta
 
 
-def read_metrics(root: str | Path) -> tuple[pd.DataFrame, list[str]]:
-    """Every complete run's metrics row below ``root``.
+def timeseries_rows(path: str | Path) -> int | None:
+    """Rows of a time series file by its footer, or None when it is missing or unreadable."""
+    try:
+        return int(pq.read_metadata(path).num_rows)
+    except Exception:  # missing, truncated, foreign
+        return None
 
-    Corrupt or foreign Parquet files are skipped and reported, never raised.
+
+# --------------------------------------------------------------------------- the metrics table
+
+
+def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested config dict -> ``{"group.key": value}`` (lists stay lists)."""
+    out: dict[str, Any] = {}
+    for key, value in config.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def metrics_row(
+    result: Any,
+    *,
+    run_id: str,
+    run_dir: str = "",
+    study: str = "",
+    scenario: str = "",
+    timeseries: bool = False,
+    recording: bool = False,
+    extra: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """One row of the metrics table for a :class:`~dualarm.simulation.SimResult`.
 
     Parameters
     ----------
-    root : path
-        A study, a sweep or a single run folder.
+    result : SimResult
+    run_id : str
+        The run's id (its config hash).
+    run_dir : str
+        The run's folder relative to the study folder ("" when the run wrote no files).
+    study, scenario : str
+        The study, and the block of the study the run belongs to.
+    timeseries, recording : bool
+        Whether the run's time series and Rerun recording were written.
+    extra : mapping, optional
+        More columns (``command``, ``overrides`` ...).
+    """
+    cfg = result.config
+    d = cfg.to_dict()
+    row: dict[str, Any] = {"run_id": run_id, "run_dir": run_dir, "study": study, "scenario": scenario}
+    row.update(cfg.choices)
+    row["seed"] = int(cfg.sim.seed)
+    row["config_hash"] = config_hash(cfg)
+    row.update(result.metrics)
+    row["wall_time"] = float(result.wall_time)
+    row["rows"] = int(len(result.data))
+    row["timeseries"] = bool(timeseries)
+    row["recording"] = bool(recording)
+    row["version"] = _version()
+    row["finished"] = time.time()
+    row.update(extra or {})
+    row.update(flatten(d))
+    row["config"] = json.dumps(d, sort_keys=True)
+    return row
+
+
+def rows_table(rows: Sequence[Mapping[str, Any]]) -> pa.Table:
+    """Rows (dicts) as an Arrow table, columns in the order of first appearance."""
+    names = list(dict.fromkeys(k for r in rows for k in r))
+    return pa.table({n: pa.array([r.get(n) for r in rows]) for n in names})
+
+
+def write_part(study_dir: str | Path, rows: Sequence[Mapping[str, Any]]) -> Path | None:
+    """Write rows of complete runs as a new part of the study's table (atomically)."""
+    if not rows:
+        return None
+    name = f"{HOST}-{os.getpid()}-{time.time_ns()}-{secrets.token_hex(2)}.parquet"
+    path = Path(study_dir) / PARTS_DIR / name
+    write_table_atomic(rows_table(rows), path)
+    return path
+
+
+def _concat(tables: Sequence[pa.Table]) -> pa.Table:
+    """Concatenate tables whose columns may differ (missing ones become nulls)."""
+    tables = [t.replace_schema_metadata(None) for t in tables if t.num_rows]
+    if not tables:
+        return pa.table({})
+    return pa.concat_tables(tables, promote_options="permissive")
+
+
+def _latest(table: pa.Table) -> pa.Table:
+    """Keep the latest row of each run (by ``finished``): a re-run replaces its old row.
+
+    Runs are the same when their ``run_id`` is, or when they wrote the same folder.
+    """
+    if table.num_rows == 0 or "finished" not in table.column_names:
+        return table
+    order = np.argsort(np.asarray(table.column("finished").to_numpy(zero_copy_only=False), dtype=float), kind="stable")
+    ids = table.column("run_id").to_pylist()
+    dirs = table.column("run_dir").to_pylist() if "run_dir" in table.column_names else [""] * len(ids)
+    seen_id: set[str] = set()
+    seen_dir: set[str] = set()
+    keep = []
+    for i in order[::-1]:
+        if ids[i] in seen_id or (dirs[i] and dirs[i] in seen_dir):
+            continue
+        seen_id.add(ids[i])
+        if dirs[i]:
+            seen_dir.add(dirs[i])
+        keep.append(i)
+    return table.take(sorted(keep))
+
+
+def _parts(study_dir: Path) -> list[Path]:
+    folder = study_dir / PARTS_DIR
+    return sorted(p for p in folder.glob("*.parquet") if not p.name.startswith(".")) if folder.is_dir() else []
+
+
+def read_study(study_dir: str | Path) -> tuple[pa.Table, list[str]]:
+    """The metrics table of one study folder, its unmerged parts included.
+
+    Returns
+    -------
+    table : pyarrow.Table
+        One row per run (the latest, when a run was re-run); no rows if there are none.
+    problems : list of str
+        One line per file that was skipped (unreadable, or not a dualarm table).
+    """
+    study_dir = Path(study_dir)
+    tables, problems = [], []
+    for path in [study_dir / METRICS, *_parts(study_dir)]:
+        if not path.is_file():
+            continue
+        try:
+            t = pq.read_table(path)
+        except Exception as exc:  # truncated or foreign
+            problems.append(f"skipped {path}: unreadable ({str(exc).splitlines()[0]})")
+            continue
+        if "run_id" not in t.column_names:
+            problems.append(f"skipped {path}: not a dualarm metrics table (no run_id column)")
+            continue
+        tables.append(t)
+    return _latest(_concat(tables)), problems
+
+
+@contextlib.contextmanager
+def study_lock(study_dir: str | Path) -> Iterator[None]:
+    """Hold the study's lock (a POSIX record lock on ``<study>/.lock``, also honoured over NFS)."""
+    path = Path(study_dir) / LOCK
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+b") as fh:
+        fcntl.lockf(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.lockf(fh, fcntl.LOCK_UN)
+
+
+def consolidate(study_dir: str | Path) -> int:
+    """Merge the study's parts into ``metrics.parquet`` (atomically, under the study's lock).
+
+    Returns the number of part files merged. Unreadable parts are left in place (and
+    reported by :func:`read_study`); nothing is merged when the table itself is unreadable.
+    """
+    study_dir = Path(study_dir)
+    if not _parts(study_dir):
+        return 0
+    with study_lock(study_dir):
+        parts = _parts(study_dir)
+        tables, used = [], []
+        main = study_dir / METRICS
+        if main.is_file():
+            try:
+                tables.append(pq.read_table(main))
+            except Exception:
+                return 0  # never replace a table we cannot read; read_study reports it
+        for path in parts:
+            try:
+                tables.append(pq.read_table(path))
+                used.append(path)
+            except Exception:
+                continue
+        if not used:
+            return 0
+        write_table_atomic(_latest(_concat(tables)), main)
+        for path in used:
+            path.unlink(missing_ok=True)
+    return len(used)
+
+
+def study_dirs(root: str | Path) -> list[Path]:
+    """Study folders at or below ``root``: folders holding a ``metrics.parquet`` or ``.parts/``."""
+    root = Path(root)
+    found = {p.parent for p in root.rglob(METRICS)} | {p.parent for p in root.rglob(PARTS_DIR) if p.is_dir()}
+    return sorted(d for d in found if not any(part.startswith(".") for part in d.relative_to(root).parts))
+
+
+def read_metrics(root: str | Path) -> tuple[Any, list[str]]:
+    """Every run of every study folder at or below ``root``, as a :class:`pandas.DataFrame`.
 
     Returns
     -------
     metrics : pandas.DataFrame
-        One row per run, with a ``run_dir`` column (path relative to ``root``).
+        One row per run, with ``study_dir`` (the study folder relative to ``root``) and
+        ``run_dir`` (the run folder relative to its study folder).
     problems : list of str
-        One line per file that was skipped, and per run folder with a time series but
-        no metrics (an interrupted run).
+        What was skipped.
     """
+    import pandas as pd
+
     root = Path(root)
-    if not root.exists():
+    if not root.is_dir():
         raise ResultsError(f"{root}: no such folder")
-    rows, problems = [], []
-    for path in sorted(root.rglob(METRICS)):
-        try:
-            read_meta(path)
-            df = pq.read_table(path).to_pandas()
-        except ResultsError as exc:
-            problems.append(f"skipped {exc}")
-            continue
-        except Exception as exc:
-            problems.append(f"skipped {path}: unreadable ({exc})")
-            continue
-        df["run_dir"] = str(path.parent.relative_to(root)) if path.parent != root else "."
-        rows.append(df)
-    for path in sorted(root.rglob(TIMESERIES)):
-        if not (path.parent / METRICS).exists():
-            problems.append(f"incomplete run {path.parent}: time series but no metrics (interrupted?)")
-    metrics = pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
-    return metrics, problems
+    frames, problems = [], []
+    for d in study_dirs(root):
+        table, probs = read_study(d)
+        problems += probs
+        if table.num_rows:
+            df = table.to_pandas()
+            df["study_dir"] = d.relative_to(root).as_posix() if d != root else "."
+            frames.append(df)
+    return (pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()), problems
 
 
-def is_complete(run_dir: str | Path, cfg_hash: str) -> bool:
-    """True if ``run_dir`` holds a readable metrics file of the same resolved config."""
-    path = Path(run_dir) / METRICS
-    if not path.exists():
-        return False
-    try:
-        df = pq.read_table(path, columns=["config_hash"]).to_pandas()
-    except Exception:
-        return False
-    return len(df) == 1 and df["config_hash"].iloc[0] == cfg_hash
+def merge_results(dirs: Iterable[str | Path]) -> Any:
+    """Merge the runs of several results folders, each run counted once.
+
+    Runs are identified by ``config_hash`` (the hash of the resolved configuration, seed
+    included): the same run found in several folders (e.g. copied from another machine)
+    is kept once, from the first folder that has it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per distinct run, with a ``source`` column (the folder it came from);
+        ``df.attrs["duplicates"]`` counts the rows dropped, ``df.attrs["problems"]``
+        lists what was skipped.
+    """
+    import pandas as pd
+
+    frames, problems = [], []
+    for d in dirs:
+        df, probs = read_metrics(d)
+        problems += probs
+        if not df.empty:
+            df["source"] = str(d)
+            frames.append(df)
+    if not frames:
+        out = pd.DataFrame()
+        out.attrs.update(duplicates=0, problems=problems)
+        return out
+    df = pd.concat(frames, ignore_index=True)
+    before = len(df)
+    df = df.drop_duplicates(subset="config_hash", keep="first").reset_index(drop=True)
+    df.attrs.update(duplicates=before - len(df), problems=problems)
+    return df

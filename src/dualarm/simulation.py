@@ -185,6 +185,21 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
     return {"obj": path.p, "ee": ee, "q": q, "qd": qd, "qdd": qdd, "fdes": fdes}
 
 
+#: Control instants checked at a time by :func:`check_reachable` (bounded memory).
+REACH_CHUNK = 100_000
+
+
+def check_reachable(cfg: Config) -> None:
+    """Raise :class:`~dualarm.KinematicsError` if the path leaves the workspace (no simulation).
+
+    The reference that :func:`simulate` computes first, checked in chunks of
+    :data:`REACH_CHUNK` instants, so that a very long run is checked in bounded memory.
+    """
+    n = n_steps(cfg)
+    for k0 in range(0, n, REACH_CHUNK):
+        reference(cfg, np.arange(k0, min(n, k0 + REACH_CHUNK)) * cfg.sim.dt)
+
+
 def n_steps(cfg: Config) -> int:
     """Control instants of a run: ``round(duration / dt) + 1`` (t = 0 included)."""
     return int(round(cfg.sim.duration / cfg.sim.dt)) + 1
@@ -417,3 +432,26 @@ def simulate(
         res.data, cfg, status=res.status, reason=res.reason, fail_time=res.fail_time, failure=res.failure
     )
     return res
+
+
+def _compiled() -> list[Any]:
+    """The compiled functions a run calls (the others are inlined into them)."""
+    from dualarm import metrics, paths
+
+    return [kernel.run, kernel.reference_joints, paths._sample, paths._geometry, metrics._accumulate]
+
+
+def kernel_cached() -> bool:
+    """Whether numba's on-disk cache holds the compiled kernel for this source.
+
+    Reads numba's cache index (a private API); when it cannot, answers True (nothing to say).
+    """
+    try:
+        return all(bool(f._cache._cache_file._load_index()) for f in _compiled())
+    except Exception:
+        return True
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) everything a run calls, with a two-step run."""
+    simulate(Config().replace(sim=dict(duration=0.002)))

@@ -4,26 +4,26 @@ It rebuilds the paper's Table 2 beside the published values, tabulates every oth
 metric, draws the paper's figures from the runs' time series, and records the
 provenance of every run. When cells hold several seeds (a Monte Carlo study) it adds
 their spread, confidence intervals and the paired SMC/PD comparison
-(:mod:`dualarm.report.montecarlo`). It reads only what runs wrote (per-run Parquet
-folders and batched datasets, with their embedded configs, see
-:mod:`dualarm.report.load`) and never simulates.
+(:mod:`dualarm.report.montecarlo`). It reads only what runs wrote (the study's metrics
+table and the runs' time series, with their embedded configs, see
+:mod:`dualarm.report.load`), never simulates, and imports no simulation code.
 
 Command line::
 
-    dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR]
+    dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR] [--merge]
 
 From Python::
 
     from dualarm.report import build_report
-    path = build_report("results/paper_table2")   # -> results/paper_table2/report.md
+    path = build_report("results/paper_table2")   # -> results/paper_table2/report/report.md
 """
 
 from __future__ import annotations
 
-import argparse
 import datetime as _dt
 import json
-import sys
+import os
+import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -46,9 +46,10 @@ from dualarm.report.tables import (
     verdict,
 )
 
-__all__ = ["ReportError", "build_report", "main"]
+__all__ = ["ReportError", "build_report"]
 
-FIG_DIR = "report_figures"
+FIG_DIR = "figures"
+REPORT = "report"  # <study>/report -> .report-<stamp>-<pid>/: the current report
 
 
 def _version() -> str:
@@ -200,73 +201,97 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     return blocks, numbers, {"montecarlo_summary.csv": mc_summary, "montecarlo_paired.csv": mc_paired}
 
 
-def build_report(results_dir: str | Path | Sequence[str | Path], out_dir: str | Path | None = None) -> Path:
-    """Build ``report.md``, ``report.html``, ``table2.csv`` and the figures of a results folder.
+def build_report(
+    results_dir: str | Path | Sequence[str | Path], out_dir: str | Path | None = None, merge: bool = False
+) -> Path:
+    """Build the report of a study folder: ``report/report.md``, ``report.html``, ``table2.csv``, figures.
 
     With several seeds per cell also ``montecarlo_summary.csv`` and
     ``montecarlo_paired.csv`` (the statistics at full precision, unscaled units).
 
+    The report is built in a new hidden folder beside the old one (``.report-<stamp>``),
+    and ``report`` is then switched to it in one atomic step (a symbolic link replaced by
+    ``rename``): a kill at any moment leaves the old report or the new one, whole.
+
     Parameters
     ----------
     results_dir : path or sequence of path
-        A study, a sweep or a single run folder (searched recursively for runs, per-run
-        or batched); several folders are merged, each run counted once.
+        A study folder, or several merged (each run counted once).
     out_dir : path, optional
-        Where to write; ``results_dir`` (the first one) by default. Figures go to
-        ``<out_dir>/report_figures``.
+        Where ``report/`` goes; the (first) study folder by default.
+    merge : bool
+        Allow a folder holding several studies (see :func:`dualarm.report.load.load`).
 
     Returns
     -------
     pathlib.Path
-        The path of ``report.md``.
+        The path of ``report/report.md``.
 
     Raises
     ------
     ReportError
         If the folder does not exist or holds no readable dualarm run.
     """
-    res = load(results_dir)
+    res = load(results_dir, merge=merge)
     out = Path(out_dir) if out_dir is not None else res.root
     out.mkdir(parents=True, exist_ok=True)
-    fig_dir = out / FIG_DIR
-    if fig_dir.is_dir():
-        for old in fig_dir.glob("*.png"):  # figures of an earlier report; only ours live here
-            old.unlink()
-    blocks, numbers, extra = _document(res, out, fig_dir)
-    md = out / "report.md"
-    md.write_text(to_markdown(blocks, out), encoding="utf-8")
-    (out / "report.html").write_text(to_html(blocks, f"dualarm report: {res.root.resolve().name}"), encoding="utf-8")
-    numbers.to_csv(out / "table2.csv", index=False)
-    for name, df in extra.items():
-        if df.empty:
-            (out / name).unlink(missing_ok=True)  # from an earlier report of this folder
-        else:
-            df.to_csv(out / name, index=False)
-    return md
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR]``: exit 0 on success, 2 on an unusable folder."""
-    parser = argparse.ArgumentParser(
-        prog="dualarm-report",
-        description="Build report.md and report.html (Table 2 beside the paper, metrics, figures) from a results "
-        "folder: a study, a sweep or one run.",
-    )
-    parser.add_argument(
-        "results_dir", metavar="RESULTS_DIR", nargs="+",
-        help="folder written by dualarm runs (per-run or batched); several folders are merged, each run counted once",
-    )  # fmt: skip
-    parser.add_argument("--out", default=None, help="output folder (default: the first RESULTS_DIR)")
-    args = parser.parse_args(argv)
-    dirs = args.results_dir[0] if len(args.results_dir) == 1 else args.results_dir
+    stamp = _dt.datetime.now().strftime("%Y%m%dT%H%M%S%f")
+    build = out / f".{REPORT}-{stamp}-{os.getpid()}"
+    build.mkdir()
     try:
-        path = build_report(dirs, args.out)
-    except ReportError as exc:
-        print(f"dualarm-report: error: {exc}", file=sys.stderr)
-        return 2
-    print(f"report written: {path} (and {path.with_suffix('.html').name})")
-    return 0
+        fig_dir = build / FIG_DIR
+        blocks, numbers, extra = _document(res, build, fig_dir)
+        (build / "report.md").write_text(to_markdown(blocks, build), encoding="utf-8")
+        (build / "report.html").write_text(
+            to_html(blocks, f"dualarm report: {res.root.resolve().name}"), encoding="utf-8"
+        )
+        numbers.to_csv(build / "table2.csv", index=False)
+        for name, df in extra.items():
+            if not df.empty:
+                df.to_csv(build / name, index=False)
+        for path in build.rglob("*"):
+            if path.is_file():
+                os.chmod(path, 0o666 & ~_umask())
+        _fsync_tree(build)
+        _switch(out / REPORT, build)
+    except BaseException:
+        shutil.rmtree(build, ignore_errors=True)
+        raise
+    return out / REPORT / "report.md"
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _fsync_tree(folder: Path) -> None:
+    """Flush the new report's files to disk before it replaces the old one."""
+    for path in folder.rglob("*"):
+        if path.is_file():
+            with open(path, "rb") as fh:
+                os.fsync(fh.fileno())
+
+
+def _switch(link: Path, target: Path) -> None:
+    """Point ``link`` at ``target`` atomically (a new symlink renamed over the old), then drop old builds."""
+    tmp = link.with_name(f".{link.name}-link-{os.getpid()}")
+    tmp.unlink(missing_ok=True)
+    os.symlink(target.name, tmp)
+    if link.is_dir() and not link.is_symlink():  # a report folder of an older layout
+        shutil.rmtree(link)
+    os.replace(tmp, link)
+    for old in link.parent.glob(f".{REPORT}-*"):
+        if old.is_dir() and old.name != target.name and not _building(old):
+            shutil.rmtree(old, ignore_errors=True)
+
+
+def _building(folder: Path) -> bool:
+    """Whether ``folder`` is a report another live process of this host is building."""
+    pid = folder.name.rsplit("-", 1)[-1]
+    if not pid.isdigit() or int(pid) == os.getpid():
+        return False
+    from dualarm.io import pid_alive
+
+    return pid_alive(int(pid))

@@ -2,6 +2,6 @@
 
 import sys
 
-from dualarm.report import main
+from dualarm.report.cli import main
 
 sys.exit(main())

@@ -1,21 +1,15 @@
 """Reading a results folder for the report: metrics rows, their configs, their time series.
 
-Everything comes from what runs wrote; nothing is simulated. Two layouts are read, in
-any mix, through :func:`dualarm.batch.merge_results` (each run counted once, by its
-``config_hash``):
+Everything comes from what runs wrote; nothing is simulated, and no simulation code is
+imported. The runs are the rows of the metrics table of every study folder at or below
+the results folder (``<study>/metrics.parquet`` and its unmerged parts, read through
+:func:`dualarm.io.merge_results`: each run counted once, by its ``config_hash``). A
+run's time series is read on demand from ``<study>/<run_dir>/timeseries.parquet``.
 
-- per-run folders (``<run>/metrics.parquet`` and ``timeseries.parquet``, as the Hydra
-  runner writes them; :func:`dualarm.io.read_metrics`, :func:`dualarm.io.read_meta`);
-- batched datasets (``<study>/metrics/controller=.../<unit>.parquet``, one row per run,
-  the run's config in its ``config`` column; time series under ``traces/`` only when the
-  study wrote them). Any folder below the results folder that holds a ``metrics/``
-  dataset folder is read as one. A batched run's ``run_dir`` is
-  ``<unit file>#<run_id>``; its time series is read on demand from the unit's traces
-  file, filtered by ``run_id`` (never all traces at once).
-
-Each metrics row gets the run's resolved configuration flattened into columns named
-``cfg.<group>.<key>`` (e.g. ``cfg.controller.eps``), plus ``command`` and ``version`` from
-the file's metadata, so that sweeps over a parameter can be tabulated and plotted.
+Each run is keyed by its folder relative to the report's base (``run_dir`` here:
+``<study>/<run>``; ``<study>#<run_id>`` for a run that wrote no files). Each metrics row
+gets the run's resolved configuration flattened into columns named ``cfg.<group>.<key>``
+(e.g. ``cfg.controller.eps``), so that sweeps over a parameter can be tabulated and plotted.
 """
 
 from __future__ import annotations
@@ -28,9 +22,9 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-import pyarrow.parquet as pq
 
-from dualarm.io import METRICS, TIMESERIES, ResultsError, read_meta, read_timeseries
+from dualarm.io import ResultsError, merge_results, read_timeseries, study_dirs
+from dualarm.locations import TIMESERIES
 
 CHOICES = ["path", "controller", "disturbance", "noise", "payload", "uncertainty", "object"]
 CFG = "cfg."
@@ -63,9 +57,9 @@ class Results:
     root : pathlib.Path
         The folder the report was asked for (the first one, when several are merged).
     runs : pandas.DataFrame
-        One row per distinct run (by ``config_hash``): the metrics row, ``run_dir``,
-        ``source``, ``command``, ``version``, ``config_json`` and ``cfg.<group>.<key>``
-        columns; batched runs also have ``scenario`` and ``block_id``.
+        One row per distinct run (by ``config_hash``): the metrics row, ``run_dir`` (the
+        run's key, see the module docstring), ``source``, ``command``, ``version``,
+        ``config_json``, ``scenario`` (the study block) and ``cfg.<group>.<key>`` columns.
     problems : list of str
         Files that were skipped (corrupt, foreign), interrupted runs and blocks, and
         duplicate runs counted once.
@@ -87,7 +81,6 @@ class Results:
     base: Path | None = None
     roots: list[Path] = field(default_factory=list)
     duplicates: int = 0
-    _traces: dict[str, tuple[Path, str]] = field(default_factory=dict, repr=False)
     _ts: dict[str, pd.DataFrame] = field(default_factory=dict, repr=False)
     _bad_ts: set[str] = field(default_factory=set, repr=False)
     _swept: list[str] | None = field(default=None, repr=False)
@@ -102,14 +95,9 @@ class Results:
             If the run wrote no (readable) time series.
         """
         if run_dir not in self._ts:
-            if run_dir in self._traces:
-                path, run_id = self._traces[run_dir]
-                table = pq.read_table(path, partitioning=None, filters=[("run_id", "==", run_id)])
-                df = table.to_pandas().drop(columns=["run_id", "seed", "scenario"], errors="ignore")
-                if df.empty:
-                    raise ResultsError(f"{path}: no time series of run {run_id}")
-            else:
-                df, _ = read_timeseries(self._base / run_dir)
+            if "#" in run_dir:
+                raise ResultsError(f"{run_dir}: the run wrote no time series (timeseries=false)")
+            df, _ = read_timeseries(self._base / run_dir)
             self._ts[run_dir] = df
         return self._ts[run_dir]
 
@@ -120,13 +108,13 @@ class Results:
     def has_timeseries(self, run_dir: str) -> bool:
         """True if the run wrote a readable time series (an unreadable one is listed in ``problems``).
 
-        A batched run without traces answers False without reading anything.
+        A run without a folder answers False without reading anything.
         """
         if run_dir in self._ts:
             return True
-        if run_dir in self._bad_ts:
+        if run_dir in self._bad_ts or "#" in run_dir:
             return False
-        if run_dir not in self._traces and not (self._base / run_dir / TIMESERIES).exists():
+        if not (self._base / run_dir / TIMESERIES).exists():
             return False
         try:
             self.timeseries(run_dir)
@@ -169,58 +157,21 @@ class Results:
         return list(self._group_swept.get(tuple(row[c] for c in CHOICES), []))
 
 
-def _batched_roots(root: Path) -> list[Path]:
-    """Folders at or below ``root`` that hold a batched ``metrics/`` dataset folder."""
-    from dualarm.batch import METRICS_DIR
-
-    out = []
-    for path in sorted(root.rglob(METRICS_DIR)):
-        rel = path.relative_to(root).parts
-        if path.is_dir() and not any(p.startswith((".", "_")) for p in rel):
-            out.append(path.parent)
-    return out
-
-
-@dataclass
-class _Unit:
-    """A batched unit file: where it is, its traces file (if any) and its metadata."""
-
-    path: Path
-    traces: Path | None
-    meta: dict[str, str]
-
-
-def _units(broot: Path) -> dict[str, _Unit]:
-    """``block_id -> _Unit`` of the unit files of one batched folder (metadata read once per file)."""
-    from dualarm.batch import METRICS_DIR, TRACES_DIR
-
-    out: dict[str, _Unit] = {}
-    mroot = broot / METRICS_DIR
-    for path in sorted(mroot.rglob("*.parquet")):
-        try:
-            raw = pq.read_schema(path).metadata or {}
-        except Exception:  # read_batched lists it as a problem
-            continue
-        meta = {k.decode(errors="replace"): v.decode(errors="replace") for k, v in raw.items()}
-        block = meta.get("dualarm.block_id", path.stem)
-        tpath = broot / TRACES_DIR / path.relative_to(mroot)
-        out[block] = _Unit(path, tpath if tpath.is_file() else None, meta)
-    return out
-
-
 def _rel(path: Path, base: Path) -> str:
-    rel = os.path.relpath(path, base)
-    return Path(rel).as_posix()
+    return Path(os.path.relpath(path, base)).as_posix()
 
 
-def load(root: str | Path | Sequence[str | Path]) -> Results:
-    """Read every complete run below ``root`` (or below each of several folders).
+def load(root: str | Path | Sequence[str | Path], merge: bool = False) -> Results:
+    """Read every complete run of the study folder(s) at ``root``.
 
     Parameters
     ----------
     root : path or sequence of path
-        A study, a sweep or a single run folder, per-run or batched; several folders
-        (e.g. one per machine) are merged, each run counted once by ``config_hash``.
+        A study folder, or several (e.g. one per machine), merged with each run counted
+        once by ``config_hash``.
+    merge : bool
+        Allow a folder that holds several studies (``results/``), merged into one report;
+        without it such a folder is refused, naming its studies.
 
     Returns
     -------
@@ -229,73 +180,60 @@ def load(root: str | Path | Sequence[str | Path]) -> Results:
     Raises
     ------
     ReportError
-        If a folder does not exist or none holds a readable dualarm run.
+        If a folder does not exist, holds no readable dualarm run, or holds several
+        studies and ``merge`` is False.
     """
-    from dualarm.batch import merge_results
-
     roots = [Path(root)] if isinstance(root, (str, os.PathLike)) else [Path(r) for r in root]
     if not roots:
         raise ReportError("no results folder given")
     for r in roots:
         if not r.is_dir():
             raise ReportError(f"{r}: no such folder")
+        studies = study_dirs(r)
+        if len(studies) > 1 and not merge:
+            names = ", ".join(_rel(d, r) for d in studies[:6]) + (" ..." if len(studies) > 6 else "")
+            raise ReportError(
+                f"{r} holds {len(studies)} studies ({names}): give one of them, e.g. dualarm-report "
+                f"{studies[0]}, or add --merge to report them all together"
+            )
     base = roots[0] if len(roots) == 1 else Path(os.path.commonpath([str(r.resolve()) for r in roots]))
-    dirs: list[Path] = []
-    for r in roots:
-        dirs += [r, *(b for b in _batched_roots(r) if b != r)]
     try:
-        metrics = merge_results(dirs)
+        metrics = merge_results(roots)
     except ResultsError as exc:
         raise ReportError(str(exc)) from None
-    problems = list(dict.fromkeys(metrics.attrs.get("problems", [])))  # a subfolder is read twice
+    problems = list(dict.fromkeys(metrics.attrs.get("problems", [])))
     duplicates = int(metrics.attrs.get("duplicates", 0))
     where = " or ".join(str(r) for r in roots)
     if metrics.empty:
         if problems:
             raise ReportError(f"{where}: no dualarm runs found ({len(problems)} file(s) skipped, first: {problems[0]})")
-        raise ReportError(f"{where}: no dualarm runs found (no {METRICS} or batched metrics/ dataset below)")
-    if "run_dir" not in metrics.columns:
-        metrics["run_dir"] = None
-    units: dict[str, dict[str, _Unit]] = {}
+        raise ReportError(f"{where}: no dualarm runs found (no metrics.parquet below it)")
     extra: list[dict[str, Any]] = []
     configs: dict[str, dict[str, Any]] = {}
-    traces: dict[str, tuple[Path, str]] = {}
-    run_dirs: list[str] = []
+    keys: list[str] = []
     for rec in metrics.to_dict("records"):
-        source = Path(rec["source"])
-        if isinstance(rec.get("run_dir"), str):  # a per-run folder
-            full = source / rec["run_dir"]
-            run_dir = _rel(full, base)
-            meta = read_meta(full / METRICS)
-            cfg = meta["config"]
-            command, version = meta.get("command", ""), meta.get("version", "")
-        else:  # a row of a batched unit
-            if str(source) not in units:
-                units[str(source)] = _units(source)
-            unit = units[str(source)].get(str(rec.get("block_id")))
-            cfg = json.loads(rec["config"])
-            run_id = str(rec["run_id"])
-            where_unit = _rel(unit.path, base) if unit else _rel(source, base) + f"/{rec.get('block_id')}"
-            run_dir = f"{where_unit}#{run_id}"
-            meta = unit.meta if unit else {}
-            study = meta.get("dualarm.study", "?")
-            command = f"batched: study {study}, unit {rec.get('block_id')}, seed {rec['seed']} (dualarm.batch)"
-            version = meta.get("dualarm.version", "")
-            if unit is not None and unit.traces is not None:
-                traces[run_dir] = (unit.traces, run_id)
-        run_dirs.append(run_dir)
-        configs[run_dir] = cfg
+        study = Path(rec["source"]) / str(rec["study_dir"])
+        run = str(rec.get("run_dir") or "")
+        key = _rel(study / run, base) if run else f"{_rel(study, base)}#{rec['run_id']}"
+        cfg = json.loads(rec["config"])
+        keys.append(key)
+        configs[key] = cfg
         row = {CFG + k: v for k, v in flatten(cfg).items()}
-        row["command"] = command
-        row["version"] = version
         row["config_json"] = json.dumps(cfg, sort_keys=True, indent=1)
         extra.append(row)
-    metrics["run_dir"] = run_dirs
-    metrics = metrics.drop(columns=["config"], errors="ignore")
+    metrics = metrics.drop(columns=[c for c in metrics.columns if "." in c] + ["config"], errors="ignore")
+    metrics["run_dir"] = keys
+    if "scenario" not in metrics.columns:
+        metrics["scenario"] = None
+    metrics["scenario"] = metrics["scenario"].replace("", None)
     runs = pd.concat([metrics.reset_index(drop=True), pd.DataFrame(extra)], axis=1)
     for col in CHOICES:
         runs[col] = runs[col].astype(str)
     runs["seed"] = runs["seed"].astype(int)
+    for col in ("command", "version"):
+        if col not in runs.columns:
+            runs[col] = ""
+        runs[col] = runs[col].fillna("").astype(str)
     runs = runs.sort_values(["run_dir"], kind="stable").reset_index(drop=True)
     if duplicates:
         problems.append(
@@ -303,12 +241,5 @@ def load(root: str | Path | Sequence[str | Path]) -> Results:
             "from the first folder that has it"
         )
     return Results(
-        root=roots[0],
-        runs=runs,
-        problems=problems,
-        configs=configs,
-        base=base,
-        roots=roots,
-        duplicates=duplicates,
-        _traces=traces,
+        root=roots[0], runs=runs, problems=problems, configs=configs, base=base, roots=roots, duplicates=duplicates
     )

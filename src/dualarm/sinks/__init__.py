@@ -62,7 +62,7 @@ class RerunConfig:
     empty, as in some embedded interpreters).
     """
 
-    mode: str = "off"
+    mode: str = "save"
     url: str = "rerun+http://127.0.0.1:9876/proxy"
     chunk_steps: int = 1000  # control steps per batch sent to the viewer (1 s of simulated time at 1 ms)
     scene_period: float = 0.02  # [s] simulated time between two frames of the 3D scene (50 per second)
@@ -193,6 +193,28 @@ class NullSink:
 
     def close(self, result: Any = None) -> None:
         """Nothing to close."""
+
+
+#: The last bytes of a complete Rerun recording: a footer marker Rerun writes when the
+#: recording is closed (``rerun_bindings.check_for_rrd_footer`` looks for the same).
+RRD_FOOTER = b"RRF2FOOT"
+
+
+def recording_complete(path: str | Path) -> bool:
+    """Whether ``path`` is a closed Rerun recording: its last 16 bytes hold the footer marker.
+
+    Cheap (no ``import rerun``); a recording cut off by a kill or a full disk has no footer.
+    """
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(0, 2)
+            size = fh.tell()
+            if size < 16:
+                return False
+            fh.seek(size - 16)
+            return RRD_FOOTER in fh.read(16)
+    except OSError:
+        return False
 
 
 def served_urls() -> list[str]:

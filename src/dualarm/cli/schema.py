@@ -9,10 +9,11 @@ so every group option and every command-line override is merged into a typed nod
   :func:`to_app_config`: ``OmegaConf.to_object`` builds the frozen dataclasses, whose
   ``__post_init__`` raises :class:`dualarm.config.ConfigError`.
 
-No default value is written here: the schema *is* the dataclasses. OmegaConf marks
-the nodes of a frozen dataclass read-only; :func:`schema_node` clears that flag so
-that Hydra can merge the YAML options and overrides into it (the dataclasses
-themselves stay frozen, and ``to_object`` still builds and validates them).
+No default value is written here: the schema *is* the dataclasses (:class:`AppConfig`
+adds the run settings, each default written once below). OmegaConf marks the nodes of a
+frozen dataclass read-only; :func:`schema_node` clears that flag so that Hydra can merge
+the YAML options and overrides into it (the dataclasses themselves stay frozen, and
+``to_object`` still builds and validates them).
 """
 
 from __future__ import annotations
@@ -20,23 +21,41 @@ from __future__ import annotations
 import dataclasses
 import typing
 from dataclasses import field
+from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from dualarm.config import Config
+from dualarm.config import Config, ConfigError
+from dualarm.engine.plan import Limits
 from dualarm.sinks import RerunConfig
 
 SCHEMA_NAME = "dualarm_schema"
 
 #: Config groups of :class:`dualarm.config.Config` (one folder each in ``conf/``).
 GROUPS = tuple(f.name for f in dataclasses.fields(Config))
+#: Top-level keys that say where and how runs are written, not what is simulated.
+SETTINGS = ("out_root", "study", "force", "timeseries", "rerun", "limits")
 
 
 def _config(self: Any) -> Config:
     """The simulation part, as the :class:`dualarm.config.Config` that ``simulate`` takes."""
     return Config(**{g: getattr(self, g) for g in GROUPS})
+
+
+def _study_dir(self: Any) -> Path:
+    """``<out_root>/<study>``: where the runs are written."""
+    return Path(self.out_root) / self.study
+
+
+def _check(self: Any) -> None:
+    for key in ("out_root", "study"):
+        value = getattr(self, key)
+        if not isinstance(value, str) or not value.strip():
+            raise ConfigError(key, f"must be a non-empty folder name, got {value!r}")
+    if "/" in self.study or self.study in (".", "..") or self.study.startswith("."):
+        raise ConfigError("study", f"must be one folder name (no '/', not hidden), got {self.study!r}")
 
 
 _GROUP_TYPES = typing.get_type_hints(Config)
@@ -49,6 +68,7 @@ AppConfig = dataclasses.make_dataclass(
     [(g, _GROUP_TYPES[g], field(default_factory=_GROUP_TYPES[g])) for g in GROUPS]
     + [
         ("rerun", RerunConfig, field(default_factory=RerunConfig)),
+        ("limits", Limits, field(default_factory=Limits)),
         ("out_root", str, "results"),  # results go to <out_root>/<study>/<run name>/
         ("study", str, "runs"),  # the study folder (runs for ad-hoc runs)
         ("force", bool, False),  # re-run runs that are already complete
@@ -58,6 +78,8 @@ AppConfig = dataclasses.make_dataclass(
         "__module__": __name__,
         "__doc__": "Everything the ``dualarm`` command composes: one option per group plus the run settings.",
         "config": property(_config),
+        "study_dir": property(_study_dir),
+        "__post_init__": _check,
     },
 )
 
@@ -88,14 +110,16 @@ def register(cs: ConfigStore | None = None) -> None:
     (cs or ConfigStore.instance()).store(name=SCHEMA_NAME, node=schema_node())
 
 
-def to_app_config(cfg: DictConfig) -> AppConfig:
-    """Validate a composed config: build the frozen dataclasses.
+def to_app_config(cfg: DictConfig) -> Any:
+    """Validate a composed config (without its ``hydra`` node): build the frozen dataclasses.
 
     Raises
     ------
     dualarm.config.ConfigError
         An out-of-range value (from a dataclass ``__post_init__``), naming the key.
     """
+    if "hydra" in cfg:
+        cfg = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
     obj = OmegaConf.to_object(cfg)
     if not isinstance(obj, AppConfig):  # composed without the schema (e.g. another primary config)
         raise TypeError(f"expected a config built on {SCHEMA_NAME}, got {type(obj).__name__}")

@@ -1,0 +1,271 @@
+"""The command line: ``dualarm``, ``dualarm-study`` and ``dualarm-report``. Hydra lives here.
+
+``dualarm`` is a Hydra app (:mod:`dualarm.cli.app`). Before Hydra starts, every job of a
+run or a sweep is planned and validated once (:mod:`dualarm.cli.compose`): types, keys,
+ranges, a reachable path, a writable results folder, and what the sweep will need in
+memory, disk and time. A bad input exits with status 2 and one line naming the key, and
+nothing is written. A sweep (``-m``) then runs through Hydra's multirun with the
+project's sweeper and launcher (``hydra_plugins.dualarm_launcher``), which reuse that
+plan and run it through the engine; it ends with one summary line.
+
+Exit status: 0 every run ok (or failed as its study expects); 1 a run raised an error
+(a bug, a full disk) or did not report; 2 bad input; 3 some runs failed (a dropped object,
+a diverged state) that the study did not expect to (:data:`~dualarm.engine.EXIT_FAILED_RUNS`);
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from dualarm.cli.errors import EXIT_BAD_INPUT, BadInput, describe, fail
+from dualarm.config import ConfigError
+from dualarm.locations import CONF_DIR, EXPERIMENTS_DIR, LOGS_DIR
+
+__all__ = ["CONF_DIR", "EXIT_BAD_INPUT", "EXPERIMENTS_DIR", "main", "report_main", "study_main"]
+
+
+def check_writable(folders: Sequence[Path]) -> None:
+    """Refuse a results folder that cannot be written, before the first run.
+
+    Raises
+    ------
+    BadInput
+        Naming ``out_root`` and why (not a folder, no permission, read-only, ...).
+    """
+    import errno
+    import secrets
+
+    for folder in folders:
+        probe = folder / f".write-test-{secrets.token_hex(3)}"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            why = exc.strerror or str(exc)
+            if exc.errno in (errno.ENOTDIR, errno.EEXIST):
+                why = "a file is in the way (not a folder)"
+            raise BadInput(f"out_root: cannot write to {folder} ({why})") from None
+
+
+def prepare_kernel(say=print) -> None:
+    """Load the compiled kernel; compile it first (saying so) if no cache of it exists."""
+    from dualarm import simulation
+
+    if not simulation.kernel_cached():
+        say("dualarm: compiling the simulation kernel; this happens once and takes about 15 s ...")
+        t0 = time.perf_counter()
+        simulation.warm_up()
+        say(f"dualarm: kernel compiled in {time.perf_counter() - t0:.0f} s (cached for later runs)")
+
+
+def _uses_writer(overrides: Sequence[str]) -> bool:
+    """Whether runs with these overrides stream through the Rerun writer process.
+
+    Decided from the command line alone (the schema defaults are ``rerun=save`` and
+    ``rerun.writer=process``), so that the writer can start before Hydra composes the run;
+    a wrong guess costs an idle helper process, never a wrong run.
+    """
+    for override in overrides:
+        key, _, value = override.lstrip("+").partition("=")
+        if (key in ("rerun", "rerun.mode") and value == "off") or (key == "rerun.writer" and value != "process"):
+            return False
+    return True
+
+
+def _prestart_writer(launches: Sequence[Sequence[str]]) -> None:
+    """Start the Rerun writer process now if runs of this process will use it (see :func:`_uses_writer`)."""
+    if any(_uses_writer(overrides) for overrides in launches):
+        from dualarm.sinks import writer
+
+        writer.start()
+
+
+def _hold_servers() -> None:
+    """With ``rerun=serve``, keep this process's gRPC servers up until Ctrl-C.
+
+    The servers live in this process (or in its Rerun writer process) and keep every
+    run's data for late viewers; without this wait they would stop as soon as the last
+    run ended. Only on a terminal: a command without one (a script, CI) returns at once,
+    saying so in one line.
+    """
+    if "dualarm.sinks" not in sys.modules:
+        return
+    from dualarm.sinks import served_urls
+
+    urls = served_urls()
+    if not urls:
+        return
+    if not sys.stdin.isatty():
+        print(f"dualarm: the Rerun server at {', '.join(urls)} stops with this process (no terminal to wait on)")
+        return
+    print(f"dualarm: serving the recordings at {', '.join(urls)}; connect with `rerun --connect {urls[0]}`.")
+    print("dualarm: press Ctrl-C to stop the server.")
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        print("dualarm: server stopped")
+
+
+def _launcher(hydra_ovs: Sequence[str]) -> str:
+    """The launcher the overrides choose (``dualarm`` by default)."""
+    for o in hydra_ovs:
+        if o.lstrip("+").startswith("hydra/launcher="):
+            return o.split("=", 1)[1]
+    return "dualarm"
+
+
+def _workers(hydra_ovs: Sequence[str]) -> int | None:
+    """``hydra.launcher.n_jobs`` of the command line, if given as a number (-1: one per core)."""
+    for o in hydra_ovs:
+        if o.startswith("hydra.launcher.n_jobs="):
+            value = o.split("=", 1)[1]
+            return int(value) if value.lstrip("-").isdigit() and int(value) > 0 else None
+    return None
+
+
+def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], workers: int | None = None) -> None:
+    """Start the engine's workers now if the sweep will use them (they load the kernel meanwhile).
+
+    Decided from the number of jobs and the run length of the command line (the engine
+    runs a sweep of less than :data:`~dualarm.engine.execute.IN_PROCESS_SECONDS` of work
+    in its own process); only for the engine's own local workers.
+    """
+    from dualarm.cli.compose import override_key
+    from dualarm.config import SimSettings
+    from dualarm.engine.execute import IN_PROCESS_SECONDS, prestart
+    from dualarm.engine.plan import SECONDS_PER_RUN, SECONDS_PER_STEP
+
+    if _launcher(hydra_ovs) != "dualarm" or any(o == "hydra.launcher.backend=ray" for o in hydra_ovs):
+        return
+    workers = workers or _workers(hydra_ovs) or os.cpu_count() or 1
+    sim = {override_key(o): o.split("=", 1)[1] for o in task if override_key(o) in ("sim.duration", "sim.dt")}
+    try:
+        steps = float(sim.get("sim.duration", SimSettings.duration)) / float(sim.get("sim.dt", SimSettings.dt))
+    except ValueError:
+        return  # a sweep over the run length: the planner will say what it is
+    if workers > 1 and n_jobs * (SECONDS_PER_RUN + steps * SECONDS_PER_STEP) >= IN_PROCESS_SECONDS:
+        prestart(workers)
+
+
+def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm", workers: int | None = None):
+    """Expand, compose and validate every job of a command line; returns (plan, hydra overrides, estimate).
+
+    A sweep large enough for the engine's workers starts them first, so that they load
+    the kernel while this process plans.
+    """
+    from dualarm.cli.compose import planner, remember_plan, split_hydra
+
+    hydra_ovs, task = split_hydra(overrides)
+    pl = planner()
+    jobs = pl.expand(task, multirun)
+    if multirun:
+        maybe_prestart(len(jobs), task, hydra_ovs, workers)
+    plan = pl.plan(jobs, hydra_ovs)
+    app, _, _ = pl.resolve(jobs[0], hydra_ovs)
+    est = plan.check(app.limits)
+    check_writable(plan.study_dirs)
+    remember_plan(hydra_ovs, jobs, plan)
+    return plan, hydra_ovs, est
+
+
+def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: str) -> int:
+    """A Hydra multirun of ``argv``, summarised from the sweep's ledger; returns the exit status."""
+    from dualarm.cli.app import launch, write_names
+    from dualarm.engine import Ledger, exit_code, finish_study, summary
+
+    study_dir = plan.study_dirs[0]
+    ledger = Ledger.create(total=len(plan), root=study_dir / LOGS_DIR)
+    write_names(ledger, plan)
+    launcher = _launcher(hydra_ovs)
+    if launcher != "dualarm":
+        print(f"{prog}: {len(plan)} runs through hydra/launcher={launcher} -> {study_dir}", flush=True)
+        if launcher == "basic":
+            _prestart_writer([[f"rerun.mode={j.rerun.mode}"] for j in plan.jobs])
+    t0 = time.perf_counter()
+    interrupted = False
+    try:
+        launch(argv)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        outcomes = ledger.outcomes()
+        ledger.remove()
+        for d in plan.study_dirs:
+            finish_study(d)
+        print(summary(outcomes, time.perf_counter() - t0, len(plan)), flush=True)
+        print(f"results: {study_dir}", flush=True)
+    if interrupted:
+        print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
+        return 130
+    return exit_code(outcomes, len(plan))
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm``: one run, or a sweep with ``-m``; Hydra's flags (``--help``, ``--cfg``, ``--info``) work."""
+    from hydra._internal.utils import get_args_parser
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = get_args_parser().parse_args(argv)
+    informative = args.help or args.hydra_help or args.info or args.shell_completion
+    custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
+    from dualarm.cli.app import last_outcome, launch
+
+    if informative or custom or args.cfg:
+        if args.cfg and not informative and not custom:
+            try:
+                from dualarm.cli.compose import planner, split_hydra
+
+                hydra_ovs, task = split_hydra(args.overrides)
+                planner().resolve(task, hydra_ovs)  # composition errors as one line; values are not run
+            except BadInput as exc:
+                fail(str(exc))
+        launch(argv)
+        return
+    if not args.multirun:
+        _prestart_writer([args.overrides])  # it imports rerun while this process validates and starts the run
+    try:
+        plan, hydra_ovs, est = plan_command(args.overrides, args.multirun)
+    except (BadInput, ConfigError) as exc:
+        from dualarm.engine import drop_prestarted
+
+        drop_prestarted()
+        fail(str(exc))
+    prepare_kernel()
+    if not args.multirun:
+        launch(argv)
+        _hold_servers()
+        outcome = last_outcome[0] if last_outcome else None
+        if outcome is not None and outcome.status not in ("skipped",):
+            print(f"{outcome.name}: {outcome.status}" + (f" ({outcome.reason})" if outcome.reason else ""), flush=True)
+        if outcome is not None and outcome.run_dir:
+            print(f"results: {outcome.run_dir}", flush=True)
+        from dualarm.engine import exit_code
+
+        raise SystemExit(exit_code([outcome] if outcome else [], 1))
+    code = _run_hydra_sweep(argv, plan, hydra_ovs, "dualarm")
+    _hold_servers()
+    raise SystemExit(code)
+
+
+def study_main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-study NAME``: run every block of a named study through the engine, then report it."""
+    from dualarm.cli.study import main as study
+
+    study(argv)
+
+
+def report_main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-report RESULTS_DIR``: build the report of a results folder (see :mod:`dualarm.report`)."""
+    from dualarm.report.cli import main as report
+
+    raise SystemExit(report(argv))
+
+
+__all__ += ["BadInput", "check_writable", "describe", "plan_command", "prepare_kernel"]

@@ -1,0 +1,83 @@
+"""Bad input on the command line: one line that names the key and the problem."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import sys
+from typing import Any, NoReturn
+
+from dualarm.config import ConfigError
+
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(Exception):
+    """A command-line input that cannot run; the message is the one line shown to the user."""
+
+
+def fail(message: str, prog: str = "dualarm") -> NoReturn:
+    """Print ``<prog>: error: <message>`` to standard error and exit with :data:`EXIT_BAD_INPUT`."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    raise SystemExit(EXIT_BAD_INPUT)
+
+
+def known_keys(parent: str) -> list[str]:
+    """The keys of the schema node at ``parent`` (``""`` for the root), for hints."""
+    from dualarm.cli.schema import AppConfig
+
+    node: Any = AppConfig()
+    for part in [p for p in parent.split(".") if p]:
+        node = getattr(node, part, None)
+    return [f.name for f in dataclasses.fields(node)] if dataclasses.is_dataclass(node) else []
+
+
+def unknown_key(key: str) -> str:
+    """``payload.extra: unknown key 'extra'; known keys of payload: mass, name``."""
+    leaf = key.rsplit(".", 1)[-1]
+    parent = key.rsplit(".", 1)[0] if "." in key else ""
+    known = known_keys(parent)
+    hint = f"; known keys{' of ' + parent if parent else ''}: {', '.join(known)}" if known else ""
+    return f"{key}: unknown key {leaf!r}{hint}"
+
+
+def describe(exc: BaseException) -> str:
+    """One line naming the key and the problem, for any composition or validation error."""
+    from hydra.errors import MissingConfigException
+    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
+
+    from dualarm.model.arm import KinematicsError
+
+    if isinstance(exc, (ConfigError, BadInput)):
+        return str(exc)
+    if isinstance(exc, KinematicsError):
+        return f"path: out of reach or through a singularity: {exc}"
+    if isinstance(exc, MissingConfigException):
+        text = str(exc)
+        m = re.search(r"Could not find '([^']+)'", text)
+        missing = m.group(1) if m else (exc.missing_cfg_file or "?")
+        group, _, option = missing.rpartition("/")
+        options = re.findall(r"^\t(\S+)$", text.split("Config search path")[0], flags=re.M)
+        if group:
+            avail = f"; available: {', '.join(options)}" if options else ""
+            return f"{group}={option}: no such option{avail}"
+        return text.splitlines()[0]
+    name = type(exc).__name__
+    if name in ("OverrideParseException", "LexerNoViableAltException") or "no viable alternative" in str(exc):
+        return (
+            f"cannot parse an override ({str(exc).splitlines()[0]}); quote values with spaces or symbols: key='value'"
+        )
+    cause = exc.__cause__ if isinstance(exc.__cause__, OmegaConfBaseException) else None
+    if isinstance(exc, OmegaConfBaseException):
+        cause = exc
+    if cause is not None:
+        key = getattr(cause, "full_key", None) or "?"
+        msg = str(cause).splitlines()[0]
+        if isinstance(cause, (ConfigKeyError, AttributeError)):
+            return unknown_key(key)
+        return f"{key}: {msg}"
+    lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+    first = lines[0] if lines else type(exc).__name__
+    if first.startswith("Ambiguous value"):
+        first += ": add -m (--multirun) to sweep over it, or write a list as key=[a,b]"
+    return first

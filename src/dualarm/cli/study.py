@@ -1,0 +1,262 @@
+"""Named studies (``experiments/<name>.yaml``) and the ``dualarm-study`` command.
+
+A study file holds::
+
+    description: |
+      What the study is for (shown by dualarm-study --list).
+    sweeps:                      # block name -> the overrides of one sweep (a Hydra multirun line)
+      nominal: path=circle,square controller=smc,pd
+      paper_noise: path=circle controller=smc,pd noise=gaussian_paper
+    expect_failure: [paper_noise]   # optional: blocks whose runs are expected to fail
+
+Every block is expanded like ``dualarm -m`` expands its overrides, the command line's
+overrides appended to each; the jobs of all blocks form one plan, which runs through the
+engine on every core (:func:`dualarm.engine.execute`), then the report is built. A run
+of a block listed in ``expect_failure`` that fails (the paper's noise drops the object)
+is reported as an expected failure: it does not make the exit status non-zero. With
+``hydra/launcher=<other>`` the blocks run as Hydra multiruns through that launcher.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from dualarm.cli.errors import BadInput, describe, fail
+from dualarm.config import ConfigError
+from dualarm.locations import EXPERIMENTS_DIR
+
+PROG = "dualarm-study"
+
+
+@dataclass
+class Study:
+    """A study file: its name, description, blocks and the blocks expected to fail."""
+
+    name: str
+    path: Path
+    description: str
+    blocks: dict[str, list[str]]
+    expect_failure: list[str] = field(default_factory=list)
+
+    @property
+    def summary(self) -> str:
+        """The description's first paragraph, on one line."""
+        first = self.description.strip().split("\n\n")[0]
+        return " ".join(first.split())
+
+
+def study_path(name: str, experiments: str | Path | None = None) -> Path:
+    """The file of a study name (``experiments/<name>.yaml``) or a study file's own path."""
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml") and path.is_file():
+        return path
+    folder = Path(experiments) if experiments else EXPERIMENTS_DIR
+    path = folder / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+        raise BadInput(f"study {name!r}: no {path}; known studies: {', '.join(known) or 'none'}")
+    return path
+
+
+def load_study(name: str, experiments: str | Path | None = None) -> Study:
+    """Read a study file (see the module docstring).
+
+    Raises
+    ------
+    BadInput
+        If the study does not exist or its file is not a study.
+    """
+    path = study_path(name, experiments)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+        sweeps = data["sweeps"]
+        blocks = {str(k): shlex.split(v) if isinstance(v, str) else [str(x) for x in v] for k, v in sweeps.items()}
+    except Exception as exc:
+        raise BadInput(f"study file {path}: expected a mapping 'sweeps: {{block: overrides}}' ({exc})") from None
+    unknown = set(data) - {"description", "sweeps", "expect_failure"}
+    if unknown:
+        raise BadInput(
+            f"study file {path}: unknown key {sorted(unknown)[0]!r}; known: description, sweeps, expect_failure"
+        )
+    expect = [str(b) for b in data.get("expect_failure") or []]
+    for b in expect:
+        if b not in blocks:
+            raise BadInput(f"study file {path}: expect_failure names {b!r}, which is not a block of sweeps")
+    return Study(path.stem, path, str(data.get("description", "")).strip(), blocks, expect)
+
+
+def _first_seed(planner, override: str) -> int:
+    """The first seed of a ``sim.seed=...`` override (a value, a range or a list)."""
+    o = planner.parse(override)
+    if o.is_sweep_override():
+        return int(next(iter(o.sweep_iterator())))
+    return int(o.get_value_element_as_str())
+
+
+def with_seeds(planner, overrides: Sequence[str], n_seeds: int) -> list[str]:
+    """A block's overrides with its ``sim.seed`` sweep replaced by ``n_seeds`` consecutive seeds."""
+    from dualarm.cli.compose import override_key
+
+    seeds = [o for o in overrides if override_key(o) == "sim.seed"]
+    try:
+        first = _first_seed(planner, seeds[0]) if seeds else 0
+    except Exception as exc:
+        raise BadInput(f"{seeds[0]}: {describe(exc)}") from None
+    rest = [o for o in overrides if override_key(o) != "sim.seed"]
+    return [*rest, f"sim.seed=range({first},{first + n_seeds})"]
+
+
+def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seeds: int | None):
+    """The plan of every block of a study.
+
+    Returns
+    -------
+    plan : Plan
+    hydra_overrides : list of str
+    blocks : dict
+        ``block -> (the overrides of its sweep, the task overrides of each of its jobs)``.
+    """
+    from dualarm.cli import check_writable
+    from dualarm.cli.compose import planner, split_hydra
+
+    pl = planner()
+    common = [f"study={study.name}", f"out_root={out}", *(["force=true"] if force else []), *extra]
+    hydra_ovs, common_task = split_hydra(common)
+    jobs, scenarios, expected, per_block = [], [], [], {}
+    for block, ovs in study.blocks.items():
+        ovs = with_seeds(pl, ovs, n_seeds) if n_seeds is not None else list(ovs)
+        block_jobs = pl.expand([*ovs, *common_task], multirun=True)
+        per_block[block] = ([*ovs, *common_task], block_jobs)
+        jobs += block_jobs
+        scenarios += [block] * len(block_jobs)
+        expected += [block in study.expect_failure] * len(block_jobs)
+    plan = pl.plan(jobs, hydra_ovs, scenarios=scenarios, expected=expected)
+    app, _, _ = pl.resolve(jobs[0], hydra_ovs)
+    plan.check(app.limits)
+    check_writable(plan.study_dirs)
+    return plan, hydra_ovs, per_block
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-study NAME [OVERRIDES] [--jobs N] [--n-seeds N] [--force] [--dry-run] [--list]``."""
+    from dualarm.cli import prepare_kernel
+
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Run a named study (experiments/NAME.yaml) through the engine into OUT/NAME/, then build its "
+        "report (OUT/NAME/report/report.html).",
+        epilog="Extra overrides apply to every block, e.g. sim.duration=8 or rerun=save. Exit status: 0 ok (expected "
+        "failures included), 1 a run raised an error, 2 bad input, 3 unexpected failed runs.",
+    )
+    parser.add_argument("name", nargs="?", help="study name (experiments/NAME.yaml) or a study file")
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides added to every block")
+    parser.add_argument("--out", default="results", help="results root (default: results)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
+    parser.add_argument("--force", action="store_true", help="re-run runs that are already complete")
+    parser.add_argument("--experiments", default=None, help=f"folder of study files (default: {EXPERIMENTS_DIR})")
+    parser.add_argument("--no-report", action="store_true", help="do not build the report at the end")
+    parser.add_argument("--dry-run", action="store_true", help="plan and validate every run, print the plan, exit")
+    parser.add_argument("--list", action="store_true", help="list the known studies and exit")
+    parser.add_argument(
+        "--n-seeds", type=int, default=None, metavar="N",
+        help="run N consecutive seeds from each block's first one instead of its sim.seed sweep",
+    )  # fmt: skip
+    args = parser.parse_intermixed_args(argv)
+    folder = Path(args.experiments) if args.experiments else EXPERIMENTS_DIR
+    if args.list or not args.name:
+        for path in sorted(folder.glob("*.yaml")):
+            try:
+                text = load_study(str(path)).summary
+            except BadInput as exc:
+                text = f"(unreadable: {exc})"
+            print(f"{path.stem}: {text}")
+        return
+    if args.n_seeds is not None and args.n_seeds < 1:
+        fail(f"--n-seeds: must be >= 1, got {args.n_seeds}", prog=PROG)
+    if args.jobs is not None and args.jobs < 1:
+        fail(f"--jobs: must be >= 1, got {args.jobs}", prog=PROG)
+    try:
+        study = load_study(args.name, folder)
+        plan, hydra_ovs, per_block = plan_study(study, args.overrides, args.out, args.force, args.n_seeds)
+    except (BadInput, ConfigError) as exc:
+        fail(str(exc), prog=PROG)
+    study_dir = plan.study_dirs[0]
+    est = plan.estimate()
+    print(
+        f"study {study.name}: {len(plan)} runs in {len(per_block)} blocks -> {study_dir} "
+        f"(about {est.seconds:.0f} s of simulation on one core)",
+        flush=True,
+    )
+    if args.dry_run:
+        for block, (ovs, jobs) in per_block.items():
+            ovs = study.blocks[block]
+            tag = " (expected to fail)" if block in study.expect_failure else ""
+            print(f"  {block}: {len(jobs)} runs{tag}: dualarm -m {' '.join(shlex.quote(o) for o in ovs)}")
+        return
+    prepare_kernel()
+    launcher = next((o.split("=", 1)[1] for o in hydra_ovs if o.lstrip("+").startswith("hydra/launcher=")), "dualarm")
+    if launcher != "dualarm":
+        code = _through_hydra(study, per_block, plan, hydra_ovs)
+    else:
+        code = _through_engine(plan, hydra_ovs, args.jobs)
+    if not args.no_report and code in (0, 3):
+        build_report(study_dir)
+    raise SystemExit(code)
+
+
+def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
+    """The study's plan through :func:`dualarm.engine.execute` (Ray when ``hydra.launcher.backend=ray``)."""
+    from dualarm.engine import Progress, RayPool, execute, exit_code, summary
+
+    settings = dict(o.split("=", 1) for o in hydra_ovs if o.startswith("hydra.launcher."))
+    workers = jobs
+    if workers is None and settings.get("hydra.launcher.n_jobs") not in (None, "null", "-1"):
+        workers = int(settings["hydra.launcher.n_jobs"])
+    pool = None
+    if settings.get("hydra.launcher.backend") == "ray":
+        address = settings.get("hydra.launcher.ray_address")
+        pool = RayPool(None if address in (None, "null") else address, workers)
+
+    def start(todo: int, done: int, n_workers: int) -> None:
+        skip = f" ({done} already complete)" if done else ""
+        print(f"{PROG}: {todo} runs to do{skip} on {n_workers} worker{'s' if n_workers > 1 else ''}", flush=True)
+
+    t0 = time.perf_counter()
+    try:
+        result = execute(plan, workers, pool=pool, progress=Progress(len(plan)), on_start=start)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
+        return 130
+    print(summary(result.outcomes, time.perf_counter() - t0), flush=True)
+    print(f"results: {plan.study_dirs[0]}", flush=True)
+    return exit_code(result.outcomes)
+
+
+def _through_hydra(study: Study, per_block: dict, plan, hydra_ovs: Sequence[str]) -> int:
+    """The blocks as Hydra multiruns through another launcher (joblib, Ray, submitit)."""
+    from dualarm.cli import _run_hydra_sweep
+
+    code = 0
+    for block, (ovs, _) in per_block.items():
+        sub = type(plan)([j for j in plan.jobs if j.scenario == block])
+        code = max(code, _run_hydra_sweep(["-m", *ovs, *hydra_ovs], sub, hydra_ovs, PROG))
+    return code
+
+
+def build_report(study_dir: Path) -> None:
+    """Build the study's report; a report problem is one warning line (the runs are written)."""
+    from dualarm.report import build_report as build
+
+    try:
+        out = build(study_dir)
+        print(f"report: {out} (and {out.with_suffix('.html').name})", flush=True)
+    except Exception as exc:
+        print(f"{PROG}: warning: the report was not built: {describe(exc)}", file=sys.stderr)

@@ -1,0 +1,98 @@
+"""The execution engine: every sweep is plan -> execute -> write.
+
+- **Plan** (:mod:`dualarm.engine.plan`): the list of validated jobs (a
+  :class:`~dualarm.config.Config`, its run id, its folder), and the checks that need
+  the whole sweep (memory, disk, folder names). The command line builds plans from
+  Hydra overrides (:mod:`dualarm.cli.compose`); Python code builds them from configs.
+- **Execute** (:mod:`dualarm.engine.execute`): skip what the study holds complete, run
+  the rest in units on worker processes with the compiled kernel warm, or as Ray tasks.
+- **Write** (:mod:`dualarm.io`): time series per run, one metrics table per study.
+
+No Hydra here: the Hydra launcher plugin (``hydra_plugins.dualarm_launcher``) calls
+:func:`execute`.
+
+Example::
+
+    from dualarm import Config
+    from dualarm.engine import Job, Plan, execute
+    jobs = [Job(Config().replace(sim=dict(seed=s)), Path("results/mine"), f"seed={s}", timeseries=False)
+            for s in range(100)]
+    result = execute(Plan(jobs))
+"""
+
+from dualarm.engine.execute import (
+    LocalPool,
+    RayPool,
+    SweepResult,
+    drop_prestarted,
+    execute,
+    finish_study,
+    is_complete,
+    prestart,
+)
+from dualarm.engine.ledger import Ledger
+from dualarm.engine.plan import Estimate, Job, Limits, Plan, name_parts, run_name
+from dualarm.engine.progress import EXIT_FAILED_RUNS, Outcome, Progress, exit_code, failure_line, summary
+
+__all__ = [
+    "EXIT_FAILED_RUNS",
+    "Estimate",
+    "Job",
+    "Ledger",
+    "Limits",
+    "LocalPool",
+    "Outcome",
+    "Plan",
+    "Progress",
+    "RayPool",
+    "SweepResult",
+    "drop_prestarted",
+    "execute",
+    "exit_code",
+    "failure_line",
+    "finish_study",
+    "is_complete",
+    "name_parts",
+    "prestart",
+    "run_name",
+    "summary",
+]
+
+
+def run_one(
+    config,
+    study_dir,
+    *,
+    name: str | None = None,
+    rerun=None,
+    timeseries: bool = True,
+    force: bool = False,
+) -> Outcome:
+    """Run one configuration into ``study_dir`` through the engine (in this process).
+
+    Parameters
+    ----------
+    config : dualarm.Config
+    study_dir : path
+        The study folder; the run goes to ``study_dir/<name>`` and its row into
+        ``study_dir/metrics.parquet``.
+    name : str, optional
+        The run's folder name; from its choices (:func:`name_parts`) by default.
+    rerun : dualarm.sinks.RerunConfig, optional
+        The Rerun sink (off by default).
+    timeseries : bool
+        Write ``timeseries.parquet``.
+    force : bool
+        Run even if the study holds it complete.
+    """
+    from pathlib import Path
+
+    from dualarm.io import config_hash
+    from dualarm.sinks import RerunConfig
+
+    name = name or run_name(name_parts(config), config_hash(config))
+    job = Job(config, Path(study_dir), name, timeseries, rerun or RerunConfig(mode="off"), force)
+    return execute(Plan([job]), 1, progress=False).outcomes[0]
+
+
+__all__ += ["run_one"]

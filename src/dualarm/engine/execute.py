@@ -1,0 +1,404 @@
+"""Execute a plan: skip what is complete, run the rest in units on worker processes, merge.
+
+:func:`execute` is the one way every sweep runs (a ``dualarm -m`` grid through the
+Hydra launcher plugin, a study, a Monte Carlo sweep, a tuning trial):
+
+1. **Skip** the jobs whose run the study already holds complete: a row with the same
+   run id, and every file the job asks for present and readable (the time series with
+   as many rows as the table says; the recording with its footer). ``force`` runs them
+   again.
+2. **Run** the rest in units of consecutive jobs (:func:`units`) on worker processes
+   (spawned, never forked; each keeps the compiled kernel and the references warm), or
+   in this process when the work is small. A Ray executor sends the same units as Ray
+   tasks.
+3. **Write**: each unit writes its runs' files and then its rows as one part of the
+   study's table; at the end the parts are merged into ``metrics.parquet``
+   (:func:`dualarm.io.consolidate`) and what dead processes of this host left behind
+   (temporary files, claims) is removed.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dualarm import io
+from dualarm.engine import claims
+from dualarm.engine.plan import Job, Plan
+from dualarm.engine.progress import Outcome, Progress
+from dualarm.locations import RECORDING, TIMESERIES
+from dualarm.sinks import recording_complete
+
+#: Longest unit [jobs], and the wall time a unit should take [s] (progress granularity).
+MAX_UNIT = 50
+UNIT_SECONDS = 0.5
+#: Below this much estimated work [s] a sweep runs in this process: starting workers
+#: (importing numba and loading the kernel) costs about a second.
+IN_PROCESS_SECONDS = 2.0
+
+
+@dataclass
+class SweepResult:
+    """What :func:`execute` did.
+
+    Attributes
+    ----------
+    outcomes : list of Outcome
+        One per job of the plan, in the plan's order.
+    seconds : float
+        Wall time [s].
+    workers : int
+        Worker processes used (1: this process).
+    """
+
+    outcomes: list[Outcome] = field(default_factory=list)
+    seconds: float = 0.0
+    workers: int = 1
+
+    @property
+    def simulated(self) -> int:
+        return sum(o.done for o in self.outcomes)
+
+
+def complete_index(study_dir: Path) -> dict[str, dict[str, Any]]:
+    """``run_id -> row`` of the runs the study folder holds (table and parts)."""
+    table, _ = io.read_study(study_dir)
+    if not table.num_rows:
+        return {}
+    cols = [c for c in ("run_id", "run_dir", "status", "timeseries", "recording", "rows") if c in table.column_names]
+    return {r["run_id"]: r for r in table.select(cols).to_pylist()}
+
+
+def is_complete(job: Job, row: dict[str, Any] | None) -> bool:
+    """Whether ``row`` (of :func:`complete_index`) holds ``job`` complete, with every file it asks for."""
+    if row is None or row.get("status") not in ("ok", "failed"):
+        return False
+    if job.timeseries:
+        if not row.get("timeseries") or row.get("run_dir") != job.name:
+            return False
+        if io.timeseries_rows(job.run_dir / TIMESERIES) != row.get("rows"):
+            return False
+    if job.rerun.mode == "save":
+        if not row.get("recording") or row.get("run_dir") != job.name:
+            return False
+        if not recording_complete(job.run_dir / RECORDING):
+            return False
+    return True
+
+
+def units(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
+    """Consecutive jobs in units of about :data:`UNIT_SECONDS` each, at least 4 per worker."""
+    if not jobs:
+        return []
+    est = Plan(list(jobs)).estimate()
+    per_job = est.seconds / len(jobs)
+    size = max(1, min(MAX_UNIT, int(UNIT_SECONDS / max(per_job, 1e-9)), math.ceil(len(jobs) / (4 * workers))))
+    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+
+
+_queue: Any = None
+
+
+def _init_worker(queue: Any) -> None:
+    """Worker start-up: keep the progress queue and load the compiled kernel."""
+    global _queue
+    _queue = queue
+    from dualarm.engine.worker import warm
+
+    warm()
+
+
+def _unit_task(jobs: list[Job]) -> list[Outcome]:
+    """A unit in a worker process: outcomes also go to the progress queue as they come."""
+    from dualarm.engine.worker import run_unit
+
+    report = (lambda outs: _queue.put(outs)) if _queue is not None else None
+    return run_unit(jobs, report)
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+class LocalPool:
+    """Spawned worker processes (a :class:`ProcessPoolExecutor`) with a progress queue.
+
+    ``start()`` makes every worker start now (import numba, load the kernel), so that a
+    command can overlap that second with its own planning.
+    """
+
+    def __init__(self, workers: int) -> None:
+        ctx = multiprocessing.get_context("spawn")
+        self.queue = ctx.Queue()
+        self.workers = workers
+        self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(self.queue,))
+
+    def start(self) -> LocalPool:
+        for _ in range(self.workers):
+            self.pool.submit(_ready)
+        return self
+
+    def submit(self, jobs: list[Job]) -> Future:
+        return self.pool.submit(_unit_task, jobs)
+
+    def shutdown(self, now: bool = False) -> None:
+        """Stop the workers: after their current unit, or at once (``now``: they are terminated)."""
+        if now:
+            for proc in list(getattr(self.pool, "_processes", {}).values()):
+                proc.terminate()
+        self.pool.shutdown(wait=not now, cancel_futures=True)
+
+
+_prestarted: LocalPool | None = None
+
+
+def prestart(workers: int | None = None) -> None:
+    """Start the worker processes of the next :func:`execute` in this process now."""
+    global _prestarted
+    if _prestarted is None:
+        _prestarted = LocalPool(max(1, int(workers or os.cpu_count() or 1))).start()
+
+
+def drop_prestarted() -> None:
+    """Terminate prestarted workers that will not be used (e.g. after bad input)."""
+    global _prestarted
+    if _prestarted is not None:
+        _prestarted.shutdown(now=True)
+        _prestarted = None
+
+
+def _take_prestarted(workers: int) -> LocalPool | None:
+    global _prestarted
+    pool, _prestarted = _prestarted, None
+    if pool is not None and pool.workers != workers:
+        pool.shutdown(now=True)
+        return None
+    return pool
+
+
+class RayPool:
+    """Units as Ray tasks on a running cluster (``ray.init(address=...)`` by the caller or here)."""
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        import ray
+
+        if not ray.is_initialized():
+            ray.init(address=address or "auto", log_to_driver=False)
+        self.queue = None
+        self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
+        self._task = ray.remote(num_cpus=1)(_unit_task)
+
+    def submit(self, jobs: list[Job]) -> Future:
+        return self._task.remote(jobs).future()
+
+    def shutdown(self, now: bool = False) -> None:
+        """Nothing to stop: the cluster outlives the sweep."""
+
+
+def _drain(queue: Any, progress: Progress, stop: threading.Event) -> None:
+    """Feed the progress display from the workers' queue until ``stop`` and the queue is empty."""
+    import queue as q
+
+    while True:
+        try:
+            progress.update(queue.get(timeout=0.1))
+        except q.Empty:
+            if stop.is_set():
+                return
+        except (EOFError, OSError):
+            return
+
+
+def execute(
+    plan: Plan,
+    workers: int | None = None,
+    *,
+    pool: Any = None,
+    progress: Progress | bool = True,
+    on_start: Callable[[int, int, int], None] | None = None,
+) -> SweepResult:
+    """Run every job of ``plan`` that is not already complete, and write it.
+
+    Parameters
+    ----------
+    plan : Plan
+    workers : int, optional
+        Worker processes; one per core by default. 1 runs everything in this process.
+    pool : LocalPool or RayPool, optional
+        Where to run the units; a new :class:`LocalPool` by default (when more than one
+        worker is worth starting).
+    progress : Progress or bool
+        The live display (one is made when True; False for silence).
+    on_start : callable, optional
+        Called with (jobs to run, jobs already complete, workers) before the first run.
+
+    Returns
+    -------
+    SweepResult
+        One outcome per job, in the plan's order.
+    """
+    t0 = time.perf_counter()
+    jobs = plan.jobs
+    indexes = {d: complete_index(d) for d in plan.study_dirs}
+    results: dict[int, Outcome] = {}
+    todo: list[int] = []
+    first: dict[tuple[Path, str], int] = {}
+    repeats: dict[int, int] = {}
+    for i, job in enumerate(jobs):
+        j = first.setdefault((job.study_dir, job.run_id), i)
+        if j != i:
+            repeats[i] = j  # the same run twice in one study: run once
+        elif not job.force and is_complete(job, indexes[job.study_dir].get(job.run_id)):
+            results[i] = Outcome(
+                job.name, str(job.run_dir), "skipped", "complete", 0.0, job.expect_failure, str(job.study_dir)
+            )
+        else:
+            todo.append(i)
+    workers = max(1, int(workers or os.cpu_count() or 1))
+    todo_jobs = [jobs[i] for i in todo]
+    serve = any(j.rerun.mode == "serve" for j in todo_jobs)  # one gRPC server: this process only
+    est = Plan(todo_jobs).estimate().seconds if todo_jobs else 0.0
+    own = pool is None
+    if pool is None and (workers == 1 or serve or est < IN_PROCESS_SECONDS):
+        workers = 1
+        drop_prestarted()
+    elif pool is not None:
+        workers = pool.workers
+    if isinstance(progress, Progress):
+        display = progress
+    else:
+        display = Progress(len(jobs), enabled=bool(progress))
+    display.total = len(jobs) - len(repeats)
+    if on_start is not None:
+        on_start(len(todo), len(results), workers)
+    display.update([results[i] for i in sorted(results)])
+    batches = units(todo_jobs, workers)
+    index_of = {id(j): i for i, j in zip(todo, todo_jobs, strict=True)}
+    try:
+        if workers == 1 and own:
+            from dualarm.engine.worker import run_unit
+
+            for batch in batches:
+                for job, outcome in zip(batch, run_unit(batch, display.update), strict=True):
+                    results[index_of[id(job)]] = outcome
+                if any(o.status == "not run" for o in results.values()):
+                    break
+        else:
+            if pool is None:
+                pool = _take_prestarted(workers) or LocalPool(workers)
+            _run_pool(pool, own, batches, index_of, results, display)
+        _retry_claimed(jobs, results, display)
+    finally:
+        display.close()
+        for study_dir in plan.study_dirs:
+            finish_study(study_dir)
+    for i, j in repeats.items():
+        if j in results:
+            o = results[j]
+            results[i] = Outcome(
+                jobs[i].name, o.run_dir, "skipped", f"the same run as job {j}", 0.0, o.expected, o.study_dir
+            )
+    for i, job in enumerate(jobs):  # units never run (a full disk, a dead pool)
+        if i not in results:
+            results[i] = Outcome(job.name, "", "not run", "the sweep stopped before it", 0.0, job.expect_failure)
+    return SweepResult([results[i] for i in range(len(jobs))], time.perf_counter() - t0, workers)
+
+
+def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, results: dict, display: Progress) -> None:
+    """Submit the units, collect their outcomes; a dead worker's units are run again once."""
+    stop = threading.Event()
+    drain = None
+    if pool.queue is not None:
+        drain = threading.Thread(target=_drain, args=(pool.queue, display, stop), daemon=True)
+        drain.start()
+    try:
+        pending = {pool.submit(b): b for b in batches}
+        lost: list[list[Job]] = []
+        while pending:
+            done, _ = wait(pending, return_when="FIRST_COMPLETED")
+            for fut in done:
+                batch = pending.pop(fut)
+                try:
+                    outs = fut.result()
+                except BrokenProcessPool:
+                    lost.append(batch)
+                    continue
+                if pool.queue is None:
+                    display.update(outs)
+                for job, outcome in zip(batch, outs, strict=True):
+                    results[index_of[id(job)]] = outcome
+                if any(o.status == "not run" for o in outs):  # a full disk: submit nothing more
+                    for f in pending:
+                        f.cancel()
+        if lost and own:  # a worker died (killed, out of memory): its units again, in a fresh pool
+            pool.shutdown()
+            pool = LocalPool(pool.workers)
+            retry = {pool.submit(b): b for b in lost}
+            for fut, batch in retry.items():
+                try:
+                    outs = fut.result()
+                except BrokenProcessPool:
+                    continue
+                for job, outcome in zip(batch, outs, strict=True):
+                    results[index_of[id(job)]] = outcome
+    finally:
+        stop.set()
+        if own:
+            pool.shutdown()
+        if drain is not None:
+            drain.join(timeout=5)
+
+
+def _retry_claimed(jobs: list[Job], results: dict, display: Progress) -> None:
+    """Wait for the runs another process held, then run here those it did not complete."""
+    from dualarm.engine.worker import run_unit
+
+    claimed = [i for i, o in results.items() if o.status == "claimed"]
+    if not claimed:
+        return
+    by_study: dict[Path, list[int]] = {}
+    for i in claimed:
+        by_study.setdefault(jobs[i].study_dir, []).append(i)
+    for study_dir, idxs in by_study.items():
+        claims.wait(study_dir, [jobs[i].run_id for i in idxs], on_wait=display.wait)
+        display.wait(0)
+        io.consolidate(study_dir)
+        index = complete_index(study_dir)
+        again = []
+        for i in idxs:
+            if is_complete(jobs[i], index.get(jobs[i].run_id)):
+                o = results[i]
+                o.status, o.reason = (
+                    "skipped",
+                    f"completed by another process ({o.reason.removeprefix('being run by ')})",
+                )
+            else:
+                again.append(i)
+        if again:
+            for i, outcome in zip(again, run_unit([jobs[i] for i in again]), strict=True):
+                results[i] = outcome
+
+
+def finish_study(study_dir: Path) -> None:
+    """Merge the study's parts into its table and remove what dead processes of this host left."""
+    study_dir = Path(study_dir)
+    if not study_dir.is_dir():
+        return
+    try:
+        io.consolidate(study_dir)
+    except OSError:
+        pass  # e.g. a full disk: the parts stay, and are read as they are
+    for path in [*io.dead_temporaries(study_dir), *claims.dead(study_dir)]:
+        path.unlink(missing_ok=True)
+    from dualarm.engine.ledger import remove_dead
+
+    remove_dead(study_dir)

@@ -1,0 +1,319 @@
+"""Plan: the list of validated runs of a sweep, their folders, and what they will cost.
+
+A :class:`Job` is one run: its resolved :class:`~dualarm.config.Config`, its id (the
+config hash), its folder name inside the study, and how it is written (time series,
+Rerun). A :class:`Plan` is every job of a sweep, in order, with the checks that need
+the whole sweep: run folders that would collide, the memory one run needs, the disk the
+sweep needs and the time it will take.
+
+Run folder names (:func:`run_name`) are the choices that differ from the defaults, then
+the value overrides (``path=square,controller=pd,controller.eps=0.01,seed=3``), at most
+:data:`MAX_NAME_BYTES` bytes: a longer name is cut at a comma and ends in ``~`` and 8
+digits of the config hash, and names that would collide within a study get the hash too.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from dualarm.config import Config, ConfigError
+from dualarm.io import config_hash
+from dualarm.sinks import RerunConfig
+
+#: Longest run folder name [bytes]: readable, and far below the 255 of most file systems.
+MAX_NAME_BYTES = 120
+#: Bytes per row of a run's time series in memory (96 float64 columns) and the kernel's
+#: own arrays per step (references, noise, disturbances: about 40 more values).
+ROW_BYTES = 96 * 8
+WORK_BYTES_PER_STEP = 40 * 8
+#: On-disk size of a time-series row (Parquet, snappy; measured on the default run: 3.4 MB
+#: for 5001 rows) and of a saved recording per step (about 1.7 MB for 5001 steps).
+DISK_BYTES_PER_ROW = 680
+RRD_BYTES_PER_STEP = 340
+#: Wall time per control step of the compiled kernel per RK4 substep pair, and per run
+#: around it [s] (benchmarks/bench_kernel.py: 1.4-1.9 us per step at 2 substeps).
+SECONDS_PER_STEP = 1.9e-6
+SECONDS_PER_RUN = 3e-3
+#: Above this many runs in one sweep, recordings are written only when asked for.
+RERUN_SAVE_LIMIT = 50
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a sweep may use before it is refused (the ``limits`` keys of the command line).
+
+    ``max_runs``: runs in one sweep. ``max_run_memory_gb``: memory of one run (its rows
+    and work arrays); by default half the machine's memory. ``max_disk_gb``: disk the
+    sweep writes; by default the free space of the results folder less 1 GB.
+    """
+
+    max_runs: int = 100_000
+    max_run_memory_gb: float | None = None
+    max_disk_gb: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_runs < 1:
+            raise ConfigError("limits.max_runs", f"must be >= 1, got {self.max_runs}")
+        for key in ("max_run_memory_gb", "max_disk_gb"):
+            value = getattr(self, key)
+            if value is not None and not value > 0:
+                raise ConfigError(f"limits.{key}", f"must be > 0 (or null for the default), got {value}")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of a sweep.
+
+    Attributes
+    ----------
+    config : Config
+        The validated, resolved configuration.
+    study_dir : pathlib.Path
+        The study folder (``<out_root>/<study>``).
+    name : str
+        The run's folder name inside the study (see :func:`run_name`).
+    timeseries : bool
+        Write ``timeseries.parquet``.
+    rerun : RerunConfig
+        The Rerun sink of the run.
+    force : bool
+        Run even if the study holds the run complete.
+    scenario : str
+        The block of the study the run belongs to ("" for a plain sweep).
+    overrides : tuple of str
+        The value overrides of the command line (for the provenance).
+    command : str
+        The command that reproduces the run.
+    expect_failure : bool
+        The study expects this run to fail (e.g. the paper's noise drops the object).
+    run_id : str
+        The run's id: its config hash (computed when not given).
+    """
+
+    config: Config
+    study_dir: Path
+    name: str
+    timeseries: bool = True
+    rerun: RerunConfig = field(default_factory=lambda: RerunConfig(mode="off"))
+    force: bool = False
+    scenario: str = ""
+    overrides: tuple[str, ...] = ()
+    command: str = ""
+    expect_failure: bool = False
+    run_id: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.run_id:
+            object.__setattr__(self, "run_id", config_hash(self.config))
+
+    @property
+    def study(self) -> str:
+        return self.study_dir.name
+
+    @property
+    def run_dir(self) -> Path:
+        return self.study_dir / self.name
+
+    @property
+    def writes_files(self) -> bool:
+        """Whether the run has a folder of its own (a time series or a recording)."""
+        return self.timeseries or self.rerun.mode == "save"
+
+
+def _clean(text: str) -> str:
+    """A name part that is safe in a file name: no separators, no NUL."""
+    return text.replace("/", "_").replace(os.sep, "_").replace("\x00", "")
+
+
+def run_name(parts: Iterable[str], cfg_hash: str = "", with_hash: bool = False) -> str:
+    """A run folder name from its parts (``group=option`` and ``key=value``), bounded.
+
+    Parameters
+    ----------
+    parts : iterable of str
+        The choices that differ from the defaults, then the value overrides.
+    cfg_hash : str
+        The run's config hash; its first 8 digits end a name that had to be cut or
+        made unique (``~1a2b3c4d``).
+    with_hash : bool
+        Append the hash even if the name fits (to tell colliding runs apart).
+
+    Returns
+    -------
+    str
+        At most :data:`MAX_NAME_BYTES` bytes of UTF-8; ``default`` when there are no parts.
+    """
+    name = ",".join(_clean(p) for p in parts) or "default"
+    if name.startswith("."):  # hidden names are the engine's own
+        name = "_" + name[1:]
+    suffix = f"~{cfg_hash[:8]}" if cfg_hash else ""
+    if len(name.encode()) <= MAX_NAME_BYTES and not with_hash:
+        return name
+    room = MAX_NAME_BYTES - len(suffix.encode())
+    if len(name.encode()) > room:
+        cut = name.encode()[:room].decode(errors="ignore")
+        name = cut[: cut.rfind(",")] if "," in cut else cut
+    return name + suffix
+
+
+def name_parts(config: Config, value_overrides: Sequence[str] = (), default: Config | None = None) -> list[str]:
+    """The parts of a run's name: group options that differ from ``default``, the value
+    overrides (sorted), and the seed when it is not the default one."""
+    default = default or Config()
+    mine, base = config.choices, default.choices
+    parts = [f"{g}={mine[g]}" for g in mine if g != "seed" and mine[g] != base[g]]
+    parts += sorted(o for o in value_overrides if not o.startswith("sim.seed="))
+    if mine["seed"] != base["seed"]:
+        parts.append(f"seed={mine['seed']}")
+    return parts
+
+
+@dataclass
+class Estimate:
+    """What a plan needs, before it runs."""
+
+    runs: int
+    steps: int  # control steps of the longest run
+    run_memory: int  # [bytes] of the largest run
+    disk: int  # [bytes] written by the whole plan
+    seconds: float  # [s] of simulation on one worker
+
+
+@dataclass
+class Plan:
+    """Every job of a sweep, in order (one per job of the sweep, repeats included).
+
+    Jobs of one study that would share a folder with a different configuration get the
+    config hash in their name (see :func:`run_name`). The same configuration twice in
+    one study keeps one folder, and :func:`~dualarm.engine.execute` runs it once.
+    """
+
+    jobs: list[Job]
+    notes: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.jobs = _unique(self.jobs)
+
+    def __len__(self) -> int:
+        return len(self.jobs)
+
+    @property
+    def study_dirs(self) -> list[Path]:
+        return list(dict.fromkeys(j.study_dir for j in self.jobs))
+
+    def estimate(self) -> Estimate:
+        """Memory of one run, disk and time of the whole plan (see the module's constants)."""
+        from dualarm.simulation import n_steps
+
+        steps = 0
+        memory = disk = 0
+        seconds = 0.0
+        for job in self.jobs:
+            n = n_steps(job.config)
+            steps = max(steps, n)
+            memory = max(memory, n * (ROW_BYTES + WORK_BYTES_PER_STEP))
+            if job.timeseries:
+                disk += n * DISK_BYTES_PER_ROW
+            if job.rerun.mode == "save":
+                disk += n * RRD_BYTES_PER_STEP
+            seconds += SECONDS_PER_RUN + n * SECONDS_PER_STEP * job.config.sim.substeps / 2
+        return Estimate(len(self.jobs), steps, memory, disk, seconds)
+
+    def check(self, limits: Limits | None = None) -> Estimate:
+        """Refuse a plan that exceeds the machine or the limits; return its estimate.
+
+        Raises
+        ------
+        ConfigError
+            Naming the limit, what the plan needs and how to raise the limit.
+        """
+        limits = limits or Limits()
+        est = self.estimate()
+        if est.runs > limits.max_runs:
+            raise ConfigError(
+                "limits.max_runs", f"{est.runs:,} runs exceed the limit of {limits.max_runs:,}; set limits.max_runs"
+            )
+        total = _memory_total()
+        cap = limits.max_run_memory_gb * 1e9 if limits.max_run_memory_gb is not None else 0.5 * total
+        if est.run_memory > cap:
+            where = (
+                f"limits.max_run_memory_gb={limits.max_run_memory_gb:g}"
+                if limits.max_run_memory_gb is not None
+                else f"half of this machine's {total / 1e9:.0f} GB"
+            )
+            raise ConfigError(
+                "sim.duration",
+                f"a run of {est.steps:,} control steps needs about {est.run_memory / 1e9:.1f} GB of memory, more than "
+                f"{where}; shorten sim.duration, raise sim.dt, or set limits.max_run_memory_gb",
+            )
+        for study_dir in self.study_dirs:
+            free = _free_bytes(study_dir)
+            need = sum(
+                (j.timeseries * DISK_BYTES_PER_ROW + (j.rerun.mode == "save") * RRD_BYTES_PER_STEP) * _steps(j)
+                for j in self.jobs
+                if j.study_dir == study_dir
+            )
+            cap = limits.max_disk_gb * 1e9 if limits.max_disk_gb is not None else max(0.0, free - 1e9)
+            if need > cap:
+                where = (
+                    f"limits.max_disk_gb={limits.max_disk_gb:g}"
+                    if limits.max_disk_gb is not None
+                    else f"the {free / 1e9:.1f} GB free there less 1 GB"
+                )
+                raise ConfigError(
+                    "out_root",
+                    f"the runs would write about {need / 1e9:.1f} GB to {study_dir}, more than {where}; "
+                    "use timeseries=false rerun=off, another out_root, or set limits.max_disk_gb",
+                )
+        return est
+
+
+def _steps(job: Job) -> int:
+    from dualarm.simulation import n_steps
+
+    return n_steps(job.config)
+
+
+def _unique(jobs: list[Job]) -> list[Job]:
+    """Tell colliding folder names apart (the config hash), and give a repeated run its first folder."""
+    jobs = list(jobs)
+    first: dict[tuple[Path, str], int] = {}
+    for i, job in enumerate(jobs):
+        first.setdefault((job.study_dir, job.run_id), i)
+    by_name: dict[tuple[Path, str], set[str]] = {}
+    for job in jobs:
+        by_name.setdefault((job.study_dir, job.name), set()).add(job.run_id)
+    for i, job in enumerate(jobs):
+        if len(by_name[(job.study_dir, job.name)]) > 1:
+            base = job.name.rsplit("~", 1)[0] if "~" in job.name else job.name
+            parts = [] if base == "default" else base.split(",")
+            jobs[i] = replace(job, name=run_name(parts or ["default"], job.run_id, with_hash=True))
+    for i, job in enumerate(jobs):
+        j = first[(job.study_dir, job.run_id)]
+        if j != i and jobs[j].name != job.name:
+            jobs[i] = replace(job, name=jobs[j].name)
+    return jobs
+
+
+def _memory_total() -> float:
+    """This machine's memory [bytes]."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return math.inf
+
+
+def _free_bytes(folder: Path) -> float:
+    """Free bytes of the file system that holds ``folder`` (or its nearest existing parent)."""
+    folder = Path(folder).absolute()
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        return float(shutil.disk_usage(folder).free)
+    except OSError:
+        return math.inf

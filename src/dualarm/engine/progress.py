@@ -1,0 +1,214 @@
+"""Progress of a sweep: one live line, one line per failed run, and the summary.
+
+On a terminal the live line (``[ 512/1008] 61.2 runs/s, ETA 8 s, 0 failed``) is
+rewritten in place at most :data:`REFRESH` times a second; elsewhere (a log, CI) it is
+printed as its own line every :data:`LOG_EVERY` seconds. A failed run gets one line of
+its own, above the live line, when it ends.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import TextIO
+
+REFRESH = 0.2  # [s] between two redraws of the live line on a terminal
+LOG_EVERY = 10.0  # [s] between two progress lines when the output is not a terminal
+
+
+@dataclass
+class Outcome:
+    """What one job did.
+
+    Attributes
+    ----------
+    name : str
+        The run's folder name.
+    run_dir : str
+        The run's folder ("" if it wrote no files).
+    status : {"ok", "failed", "skipped", "claimed", "invalid", "error", "not run"}
+        ``ok``/``failed``: simulated and written (failed: the object was dropped or the
+        state diverged); ``skipped``: already complete with the same config;
+        ``claimed``: being run by another live process; ``invalid``: bad input, nothing
+        written; ``error``: an unexpected exception (a bug) or a full disk, nothing
+        written; ``not run``: the sweep stopped before it (a full disk).
+    reason : str
+        Why it failed, was invalid or errored; empty otherwise.
+    seconds : float
+        Wall time of the job [s].
+    expected : bool
+        A failure the study expects (``expect_failure`` in its file).
+    study_dir : str
+        The study folder.
+    """
+
+    name: str
+    run_dir: str
+    status: str
+    reason: str = ""
+    seconds: float = 0.0
+    expected: bool = False
+    study_dir: str = ""
+
+    @property
+    def done(self) -> bool:
+        return self.status in ("ok", "failed")
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+class Progress:
+    """The live progress display of a sweep of ``total`` jobs (thread-safe).
+
+    Parameters
+    ----------
+    total : int
+        Jobs planned.
+    stream : file, optional
+        Where to write (standard error by default).
+    enabled : bool
+        False for silence (failed runs are still not printed).
+    """
+
+    def __init__(self, total: int, stream: TextIO | None = None, enabled: bool = True) -> None:
+        self.total = total
+        self.stream = stream or sys.stderr
+        self.enabled = enabled
+        self.tty = enabled and hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.done = 0
+        self.failed = 0
+        self.simulated = 0
+        self.t0 = time.perf_counter()
+        self._last = time.perf_counter()  # a log gets its first progress line after LOG_EVERY
+        self._lock = threading.Lock()
+        self._shown = False
+        self.waiting = 0
+
+    def line(self) -> str:
+        """The live line."""
+        dt = time.perf_counter() - self.t0
+        rate = self.simulated / dt if dt > 0 else 0.0
+        left = self.total - self.done
+        eta = left / rate if rate > 0 else math.inf
+        text = f"[{self.done:>{len(str(self.total))}}/{self.total}] {rate:.1f} runs/s, ETA {_duration(eta)}, "
+        text += f"{self.failed} failed"
+        if self.waiting:
+            text += f", waiting for {self.waiting} run(s) of another process"
+        return text
+
+    def _draw(self, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not self.enabled:
+            return
+        if self.tty:
+            if force or now - self._last >= REFRESH:
+                self.stream.write("\r\x1b[2K" + self.line())
+                self.stream.flush()
+                self._last = now
+                self._shown = True
+        elif force or (now - self._last >= LOG_EVERY and 0 < self.done < self.total):
+            self.stream.write(self.line() + "\n")
+            self.stream.flush()
+            self._last = now
+
+    def update(self, outcomes: Iterable[Outcome]) -> None:
+        """Count finished jobs; print a line for each failed or broken one."""
+        with self._lock:
+            for o in outcomes:
+                self.done += 1
+                self.simulated += o.done
+                if o.status in ("failed", "error", "invalid"):
+                    self.failed += o.status != "failed" or not o.expected
+                    self._say(failure_line(o))
+            self._draw()
+
+    def wait(self, n: int) -> None:
+        """Show that ``n`` runs are being waited for (claimed by another process)."""
+        with self._lock:
+            self.waiting = n
+            self._draw()
+
+    def _say(self, text: str) -> None:
+        if self.tty and self._shown:
+            self.stream.write("\r\x1b[2K")
+        self.stream.write(text + "\n")
+        self.stream.flush()
+        self._last = -math.inf if self.tty else self._last
+
+    def close(self) -> None:
+        """End the live line (a terminal gets its final state and a newline)."""
+        with self._lock:
+            self.waiting = 0
+            if self.enabled and self.tty and self._shown:
+                self.stream.write("\r\x1b[2K" + self.line() + "\n")
+                self.stream.flush()
+
+
+def failure_line(o: Outcome) -> str:
+    """``failed: <run>: <reason>`` (``failed (expected)`` for a failure the study expects)."""
+    what = o.status + (" (expected)" if o.status == "failed" and o.expected else "")
+    return f"{what}: {o.name}: {o.reason}"
+
+
+def summary(outcomes: Iterable[Outcome], seconds: float, total: int | None = None) -> str:
+    """The end-of-sweep line: how many runs ran, failed and were skipped, and how fast.
+
+    Parameters
+    ----------
+    outcomes : iterable of Outcome
+    seconds : float
+        Total wall time [s].
+    total : int, optional
+        Jobs planned; jobs that never reported (killed workers) are counted as missing.
+    """
+    outcomes = list(outcomes)
+    count = {
+        s: sum(o.status == s for o in outcomes) for s in ("ok", "failed", "skipped", "claimed", "invalid", "error")
+    }
+    expected = sum(o.status == "failed" and o.expected for o in outcomes)
+    not_run = sum(o.status == "not run" for o in outcomes)
+    done = count["ok"] + count["failed"]
+    n = len(outcomes) if total is None else total
+    rate = f" ({done / seconds:.1f} runs/s)" if seconds > 0 and done else ""
+    fail = f"{count['failed']} failed" + (f", {expected} of them expected" if expected else "")
+    head = f"{n} runs in {seconds:.1f} s{rate}: {done} simulated ({count['ok']} ok, {fail}), {count['skipped']} skipped"
+    if count["claimed"]:
+        head += f", {count['claimed']} run by another process"
+    for status in ("invalid", "error"):
+        if count[status]:
+            head += f", {count[status]} {status}"
+    if not_run:
+        head += f", {not_run} not run"
+    if total is not None and len(outcomes) < total:
+        head += f", {total - len(outcomes)} did not report"
+    return head
+
+
+#: Exit status of a sweep whose runs all finished but some failed unexpectedly.
+EXIT_FAILED_RUNS = 3
+
+
+def exit_code(outcomes: Iterable[Outcome], total: int | None = None) -> int:
+    """0 all runs ok (or failed as the study expects); 1 a run raised an error, a run
+    was not run or did not report; 2 bad input; 3 (:data:`EXIT_FAILED_RUNS`) some runs
+    failed that the study did not expect to."""
+    outcomes = list(outcomes)
+    if any(o.status in ("error", "not run") for o in outcomes) or (total is not None and len(outcomes) < total):
+        return 1
+    if any(o.status == "invalid" for o in outcomes):
+        return 2
+    if any(o.status == "failed" and not o.expected for o in outcomes):
+        return EXIT_FAILED_RUNS
+    return 0

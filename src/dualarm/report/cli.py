@@ -1,0 +1,37 @@
+"""``dualarm-report``: the report of a results folder. Parses its arguments before importing the report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR] [--merge]``: 0 on success, 2 on an unusable folder."""
+    parser = argparse.ArgumentParser(
+        prog="dualarm-report",
+        description="Build the report of a study folder (Table 2 beside the paper, metrics, figures) as "
+        "RESULTS_DIR/report/report.md and report.html, from what the runs wrote (nothing is simulated).",
+    )
+    parser.add_argument(
+        "results_dir", metavar="RESULTS_DIR", nargs="+",
+        help="a study folder (e.g. results/paper_table2); several are merged, each run counted once",
+    )  # fmt: skip
+    parser.add_argument("--out", default=None, help="where report/ goes (default: the first RESULTS_DIR)")
+    parser.add_argument("--merge", action="store_true", help="allow a folder that holds several studies")
+    args = parser.parse_args(argv)
+    from dualarm.report import ReportError, build_report
+
+    dirs = args.results_dir[0] if len(args.results_dir) == 1 else args.results_dir
+    try:
+        path = build_report(dirs, args.out, merge=args.merge)
+    except ReportError as exc:
+        print(f"dualarm-report: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"report written: {path} (and {path.with_suffix('.html').name})")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

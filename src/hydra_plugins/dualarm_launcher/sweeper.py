@@ -1,0 +1,36 @@
+"""The sweeper: Hydra's basic sweeper, with a batch check that plans the sweep once.
+
+Hydra's :class:`BasicSweeper` checks a batch by composing every job
+(``validate_batch_is_legal``), and its basic launcher then composes every job again. Here
+the check is dualarm's planner (:mod:`dualarm.cli.compose`): each combination of choices
+is composed once, and the plan is kept for the launcher. When the ``dualarm`` command
+already planned the same sweep before starting Hydra, nothing is composed again.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+from hydra_plugins.dualarm_launcher import config  # noqa: F401  (stores the configs)
+
+
+class DualarmSweeper(BasicSweeper):
+    """:class:`BasicSweeper` whose batch check is dualarm's plan (see the module docstring)."""
+
+    def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        from dualarm.cli.compose import cached_plan, planner, remember_plan
+        from dualarm.cli.errors import BadInput
+        from dualarm.config import ConfigError
+
+        hydra_ovs = list(self.config.hydra.overrides.hydra)
+        if cached_plan(hydra_ovs, batch) is not None:
+            return
+        try:
+            plan = planner(self.hydra_context.config_loader).plan(batch, hydra_ovs)
+        except (BadInput, ConfigError) as exc:
+            print(f"dualarm: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+        remember_plan(hydra_ovs, batch, plan)
