@@ -295,8 +295,8 @@ def main(argv: list[str] | None = None) -> int:
         ok = call_ratio <= TARGET_CALL_RATIO
         print(f"  simulate() <= {TARGET_CALL_RATIO:g} x kernel time      {call_ratio:8.3f} x    {_verdict(ok)}")
     else:
-        print(f"  5 s run targets (< {TARGET_RUN_MS:g} ms, simulate() <= {TARGET_CALL_RATIO:g} x kernel): not evaluated, "
-              f"this run is {duration:g} s")  # fmt: skip
+        print(f"  5 s run targets (< {TARGET_RUN_MS:g} ms, simulate() <= {TARGET_CALL_RATIO:g} x kernel): "
+              f"not evaluated, this run is {duration:g} s")  # fmt: skip
     return 0
 
 

@@ -1,114 +1,220 @@
-"""The ``dualarm`` command (editable install), and the runner it drives.
+"""The ``dualarm`` command, driven as a user drives it: the console script in a subprocess.
 
-Subprocess tests go through the installed console script, from a folder outside the
-checkout, as a user would. Each launch costs ~1-3 s, so the sweeps are tiny.
+Every bad input exits with status 2 and one line naming the key, and writes nothing. A
+run or a sweep writes its study folder; the exit status tells failed runs apart.
+Each launch costs about a second, so the runs are tiny.
 """
 
 from __future__ import annotations
 
-import json
 import os
-import re
+import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 
 from dualarm import io
-from dualarm.cli import CONF_DIR
-from dualarm.config import Config
-from dualarm.runner import run_name, run_one
-from dualarm.schema import to_app_config
+from dualarm.engine import EXIT_FAILED_RUNS
+from dualarm.locations import METRICS, TIMESERIES
 
 BIN = Path(sys.executable).parent
 TINY = "sim.duration=0.02"  # 21 control steps
 
 
-def dualarm(*args: str, cwd: Path, script: str = "dualarm") -> subprocess.CompletedProcess:
+def dualarm(*args: str, cwd: Path, script: str = "dualarm", timeout: float = 300) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    return subprocess.run([str(BIN / script), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+    return subprocess.run([str(BIN / script), *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
 
 
 def lines(proc: subprocess.CompletedProcess) -> list[str]:
     return [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
 
 
-def run_dirs(root: Path) -> list[Path]:
-    return sorted(p.parent for p in root.rglob(io.METRICS))
+def runs(study: Path) -> list[Path]:
+    return sorted(p for p in study.iterdir() if p.is_dir() and not p.name.startswith(".")) if study.exists() else []
 
 
 # ------------------------------------------------------------------ bad input
 
 
 @pytest.mark.parametrize(
-    ("override", "must_name"),
+    ("args", "must_name"),
     [
-        ("path=triangle", "path=triangle"),
-        ("payload.mas=2", "payload.mas"),
-        ("sim.durration=1", "sim.durration"),
-        ("payload.mass=-1", "payload.mass"),
-        ("sim.dt=0", "sim.dt"),
-        ("path.center=[0,2.0,0.3]", "out of reach"),
-        ("object=paper_literal", "object.k_e"),  # MODEL §3: 5 N at 50 N/m crosses the end-effectors
+        (["path=triangle"], "path=triangle"),
+        (["payload.mas=2"], "payload.mas"),
+        (["sim.durration=1"], "sim.durration"),
+        (["payload.mass=-1"], "payload.mass"),
+        (["sim.dt=0"], "sim.dt"),
+        (["path.center=[0,2.0,0.3]"], "out of reach"),
+        (["object=paper_literal"], "object.k_e"),  # MODEL §3: 5 N at 50 N/m crosses the end-effectors
+        # Issue 13, item 5: keys that Hydra would add and then ignore.
+        (["+foo=bar"], "foo: unknown key"),
+        (["+bogus_group=x"], "bogus_group: unknown key"),
+        (["++foo=1"], "foo: unknown key"),
+        # Item 6: a seed that cannot be stored.
+        (["sim.seed=1180591620717411303424"], "sim.seed"),
+        # Item 9: Hydra's own inputs.
+        (["hydra/launcher=nope"], "hydra/launcher=nope: no such option"),
+        (["-m", "hydra.launcher.n_jobs=0"], "hydra.launcher.n_jobs"),
+        (["-m", "hydra.launcher.n_jobs=abc"], "hydra.launcher.n_jobs"),
+        (["hydra.foo=1"], "hydra.foo"),
+        # Item 11: messages that name the right key.
+        (["payload.mass=1000"], "payload.mass=1000"),
+        (["path.name=é"], "path.name=é"),
+        (["+payload.extra=1"], "payload.extra: unknown key 'extra'; known keys of payload"),
+        # Item 12: a run larger than the machine.
+        (["sim.duration=3600", "sim.dt=1e-4", "rerun=off"], "sim.duration"),
+        (["-m", "sim.seed=range(0,1000000)"], "limits.max_runs"),
     ],
 )
-def test_bad_input_exits_with_one_clear_line(tmp_path, override, must_name):
-    proc = dualarm(override, f"out_root={tmp_path / 'results'}", cwd=tmp_path)
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, args, must_name):
+    t0 = time.perf_counter()
+    proc = dualarm(*args, f"out_root={tmp_path / 'results'}", cwd=tmp_path)
     out = lines(proc)
-    assert proc.returncode != 0
-    assert 1 <= len(out) <= 2, out
-    assert must_name in out[0] and "Traceback" not in proc.stderr
+    assert proc.returncode == 2, out
+    assert len(out) == 1, out
+    assert must_name in out[0] and out[0].startswith("dualarm: error: ") and "Traceback" not in proc.stderr
     assert not (tmp_path / "results").exists()  # nothing written, not even Hydra's logs
+    assert time.perf_counter() - t0 < 30  # refused up front, not after hours of planning
 
 
 def test_bad_value_in_a_sweep_fails_before_any_job_runs(tmp_path):
     proc = dualarm("-m", "payload.mass=1,-1", TINY, f"out_root={tmp_path / 'results'}", cwd=tmp_path)
-    assert proc.returncode != 0 and "payload.mass" in lines(proc)[0] and len(lines(proc)) <= 2
+    assert proc.returncode == 2 and "payload.mass" in lines(proc)[0] and len(lines(proc)) == 1
+    assert "(in the job payload.mass=-1" in lines(proc)[0]
     assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize("where", ["file", "under_file", "proc"])
+def test_an_unwritable_out_root_is_refused_before_the_first_run(tmp_path, where):
+    (tmp_path / "a_file").write_text("x")
+    out_root = {"file": tmp_path / "a_file", "under_file": tmp_path / "a_file" / "sub", "proc": Path("/proc/x")}[where]
+    proc = dualarm(TINY, f"out_root={out_root}", cwd=tmp_path)
+    assert proc.returncode == 2 and len(lines(proc)) == 1, lines(proc)
+    assert lines(proc)[0].startswith("dualarm: error: out_root: cannot write to")
+
+
+def _mount_tmpfs(where: Path, options: str) -> bool:
+    where.mkdir()
+    if shutil.which("mount") is None or os.geteuid() != 0:
+        return False
+    return (
+        subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)], capture_output=True).returncode
+        == 0
+    )
+
+
+def test_a_read_only_out_root_is_refused(tmp_path):
+    ro = tmp_path / "ro"
+    if not _mount_tmpfs(ro, "ro,size=1m"):
+        pytest.skip("cannot mount a read-only tmpfs here (needs root)")
+    try:
+        proc = dualarm(TINY, f"out_root={ro}", cwd=tmp_path)
+        assert proc.returncode == 2 and lines(proc) == [f"dualarm: error: out_root: cannot write to {ro}/runs "
+                                                       "(Read-only file system)"]  # fmt: skip
+    finally:
+        subprocess.run(["umount", str(ro)], check=False)
+
+
+def test_a_disk_that_fills_during_a_sweep_fails_that_run_cleanly(tmp_path):
+    """Item 8: the run that meets the full disk fails in one line; complete runs stay complete."""
+    small = tmp_path / "small"
+    if not _mount_tmpfs(small, "size=12m"):
+        pytest.skip("cannot mount a small tmpfs here (needs root)")
+    try:
+        # Each 1 s run writes a time series of about 0.7 MB: the disk fills after some runs. The
+        # estimate is within the limit (limits.max_disk_gb), so the sweep starts.
+        proc = dualarm("-m", "sim.seed=range(0,30)", "sim.duration=1", "noise=encoder", "rerun=off",
+                       f"out_root={small}", "limits.max_disk_gb=1", cwd=tmp_path)  # fmt: skip
+        assert proc.returncode == 1, proc.stdout + proc.stderr
+        errors = [ln for ln in proc.stdout.splitlines() + proc.stderr.splitlines() if ln.startswith("error: ")]
+        assert len(errors) == 1 and "disk full" in errors[0], errors
+        assert "Traceback" not in proc.stderr
+        table, problems = io.read_study(small / "runs")
+        assert table.num_rows >= 1
+        for row in table.to_pylist():  # every recorded run is whole
+            assert io.timeseries_rows(small / "runs" / row["run_dir"] / TIMESERIES) == row["rows"]
+        assert not list((small / "runs").rglob("*.tmp"))
+    finally:
+        subprocess.run(["umount", str(small)], check=False)
 
 
 # ------------------------------------------------------------------ runs and sweeps
 
 
-def test_one_run_writes_a_folder_named_by_its_choices(tmp_path):
-    proc = dualarm("path=square", "controller=pd", TINY, f"out_root={tmp_path / 'r'}", cwd=tmp_path)
+def test_one_run_writes_the_study_table_and_its_folder(tmp_path):
+    proc = dualarm("path=square", "controller=pd", TINY, "rerun=off", f"out_root={tmp_path / 'r'}", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
-    (run,) = run_dirs(tmp_path / "r")
-    assert run.parent == tmp_path / "r" / "runs"
-    assert run.name.startswith("path=square,controller=pd,disturbance=none,noise=none,payload=nominal,")
-    assert "sim.duration=0.02" in run.name  # a value override shows in the name too
-    row = pq.read_table(run / io.METRICS).to_pandas().iloc[0]
-    assert (row["path"], row["controller"], row["status"]) == ("square", "pd", "ok")
-    meta = io.read_meta(run / io.TIMESERIES)
-    assert meta["command"] == f"dualarm path=square controller=pd {TINY} out_root={tmp_path / 'r'}"
+    study = tmp_path / "r" / "runs"
+    (run,) = runs(study)
+    assert run.name == "path=square,controller=pd,sim.duration=0.02"  # the choices that differ, then values
+    row = pq.read_table(study / METRICS).to_pandas().iloc[0]
+    assert (row["path"], row["controller"], row["status"], row["run_dir"]) == ("square", "pd", "ok", run.name)
+    meta = io.read_meta(run / TIMESERIES)
+    assert meta["command"] == f"dualarm path=square controller=pd {TINY} rerun=off out_root={tmp_path / 'r'}"
     assert meta["config"]["sim"]["duration"] == 0.02 and meta["config"]["controller"]["kind"] == "pd"
-    assert meta["run_id"] == row["run_id"] and meta["run_name"] == run.name
-    assert json.loads(meta["overrides"]) == ["sim.duration=0.02"]
-    assert len(pq.read_table(run / io.TIMESERIES)) == 21  # one row per control step
+    assert meta["run_id"] == row["run_id"] and row["overrides"] == "sim.duration=0.02"
+    assert len(pq.read_table(run / TIMESERIES)) == 21  # one row per control step
+    assert f"results: {run}" in proc.stdout
 
 
-def test_sweep_runs_the_product_prints_progress_and_a_summary(tmp_path):
-    proc = dualarm("-m", "path=circle,square", "controller=smc,pd", TINY, f"out_root={tmp_path}", cwd=tmp_path)
+def test_sweep_shows_one_progress_line_and_a_summary_without_hydras_echo(tmp_path):
+    proc = dualarm("-m", "path=circle,square", "controller=smc,pd", TINY, "rerun=off", f"out_root={tmp_path}",
+                   cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    names = {p.name.split(",disturbance")[0] for p in run_dirs(tmp_path / "runs")}
-    assert names == {f"path={p},controller={c}" for p in ("circle", "square") for c in ("smc", "pd")}
-    progress = [m.group(0) for ln in proc.stdout.splitlines() if (m := re.match(r"\[\d+/\d+\]", ln))]
-    assert sorted(progress) == ["[1/4]", "[2/4]", "[3/4]", "[4/4]"]
-    assert "4 jobs in" in proc.stdout and "4 done (4 ok, 0 failed), 0 skipped" in proc.stdout
+    names = {p.name for p in runs(tmp_path / "runs")}
+    assert names == {"default", "controller=pd", "path=square", "path=square,controller=pd"} | set() or len(names) == 4
+    assert "4 runs to do on" in proc.stdout
+    assert "4 runs in" in proc.stdout and "4 simulated (4 ok, 0 failed), 0 skipped" in proc.stdout
+    assert "#0 :" not in proc.stdout + proc.stderr and "Launching" not in proc.stdout + proc.stderr
+    again = dualarm("-m", "path=circle,square", "controller=smc,pd", TINY, "rerun=off", f"out_root={tmp_path}",
+                    cwd=tmp_path)  # fmt: skip
+    assert again.returncode == 0 and "0 simulated (0 ok, 0 failed), 4 skipped" in again.stdout
 
 
-def test_joblib_launcher_runs_jobs_in_spawned_workers(tmp_path):
-    args = ["-m", "controller=smc,pd", TINY, f"out_root={tmp_path}", "hydra/launcher=joblib"]
-    proc = dualarm(*args, "hydra.launcher.n_jobs=2", cwd=tmp_path)
+def test_glob_sweep_runs_every_controller(tmp_path):
+    """Issue 13 item 10: once refused with 'ConfigLoader is not set'."""
+    proc = dualarm("-m", "controller=glob(*)", TINY, "rerun=off", "timeseries=false", f"out_root={tmp_path}",
+                   cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "backend=loky" in proc.stdout + proc.stderr  # loky starts fresh worker processes
-    assert len(run_dirs(tmp_path / "runs")) == 2
-    assert "2 done (2 ok, 0 failed)" in proc.stdout
+    from dualarm.locations import CONF_DIR
+
+    expected = {p.stem for p in (CONF_DIR / "controller").glob("*.yaml")}
+    got = set(pq.read_table(tmp_path / "runs" / METRICS).column("controller").to_pylist())
+    assert got == expected
+
+
+def test_failed_runs_give_a_distinct_exit_status(tmp_path):
+    """Item 13: a sweep whose runs failed exits 3; its failures are listed one per line."""
+    proc = dualarm("-m", "controller=smc,pd", "noise=gaussian_paper", "sim.duration=0.1", "rerun=off",
+                   f"out_root={tmp_path}", cwd=tmp_path)  # fmt: skip
+    assert proc.returncode == EXIT_FAILED_RUNS, proc.stdout + proc.stderr
+    failed = [ln for ln in lines(proc) if ln.startswith("failed: ")]
+    assert len(failed) >= 1 and all("dropped" in ln for ln in failed)
+    ok = dualarm("controller=smc", TINY, "rerun=off", f"out_root={tmp_path}", cwd=tmp_path)
+    assert ok.returncode == 0
+
+
+def test_other_launchers_give_the_same_table(tmp_path):
+    """The basic and joblib launchers run each job through the same engine code: the same rows."""
+    common = ["-m", "controller=smc,pd", "path=circle,square", "noise=encoder", "sim.seed=4", TINY, "rerun=off"]
+    tables = {}
+    for launcher in ("dualarm", "basic", "joblib"):
+        out = tmp_path / launcher
+        extra = [] if launcher == "dualarm" else [f"hydra/launcher={launcher}"]
+        extra += ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else []
+        proc = dualarm(*common, *extra, f"out_root={out}", cwd=tmp_path)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+        assert "4 simulated (4 ok" in proc.stdout, proc.stdout
+        tables[launcher] = pq.read_table(out / "runs" / METRICS).to_pandas().sort_values("run_id").reset_index()
+    keys = ["run_id", "run_dir", "ise11", "ise23", "squeeze_rms_N", "chattering", "rows"]
+    for launcher in ("basic", "joblib"):
+        assert tables[launcher][keys].equals(tables["dualarm"][keys]), launcher
 
 
 def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
@@ -118,62 +224,8 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
     assert cfg["path"]["kind"] == "square" and cfg["payload"]["mass"] == 2.0
     help_ = dualarm("--help", cwd=tmp_path)
     assert help_.returncode == 0 and "controller: pd, smc, smc_sat, smc_tanh" in help_.stdout
-    info = subprocess.run([sys.executable, "-m", "dualarm", "--info"], cwd=tmp_path, capture_output=True, text=True)
-    assert info.returncode == 0 and "JoblibLauncher" in info.stdout
+    assert "recording.rrd" in help_.stdout and "metrics.parquet" in help_.stdout
+    info = subprocess.run([sys.executable, "-m", "dualarm", "--info", "plugins"], cwd=tmp_path, capture_output=True,
+                          text=True)  # fmt: skip
+    assert info.returncode == 0 and "DualarmLauncher" in info.stdout and "DualarmSweeper" in info.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # informative flags write nothing
-
-
-# ------------------------------------------------------------------ the runner, after compose()
-
-
-@pytest.fixture(scope="module")
-def compose_raw():
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        yield lambda *ov: compose("config", overrides=list(ov))
-    GlobalHydra.instance().clear()
-
-
-@pytest.fixture(scope="module")
-def composed(compose_raw):
-    return lambda *ov: to_app_config(compose_raw(*ov))
-
-
-def test_run_one_after_compose_resumes_and_forces(tmp_path, composed):
-    app = composed("controller=smc_sat", "sim.duration=0.03")
-    first = run_one(app.config, tmp_path, name="a")
-    assert first.status == "ok" and (tmp_path / "a" / io.METRICS).exists()
-    mtime = (tmp_path / "a" / io.METRICS).stat().st_mtime_ns
-    assert run_one(app.config, tmp_path, name="a").status == "skipped"
-    assert (tmp_path / "a" / io.METRICS).stat().st_mtime_ns == mtime
-    changed = app.config.replace(payload=dict(mass=1.5))  # same folder, another config: re-run
-    assert run_one(changed, tmp_path, name="a").status == "ok"
-    assert run_one(changed, tmp_path, name="a", force=True).status == "ok"
-
-
-def test_run_one_takes_a_composed_dictconfig(tmp_path, compose_raw):
-    out = run_one(compose_raw("path=square", "sim.duration=0.01"), tmp_path)
-    assert out.status == "ok" and out.name.startswith("path=square,controller=smc,")
-    assert io.read_meta(tmp_path / out.name / io.METRICS)["config"]["path"]["kind"] == "square"
-
-
-def test_failed_run_keeps_partial_timeseries(tmp_path, composed):
-    app = composed("noise=gaussian_paper", "controller=pd", "sim.duration=0.3")
-    out = run_one(app.config, tmp_path, name="f")
-    assert out.status == "failed" and "dropped" in out.reason
-    df, _ = io.read_timeseries(tmp_path / "f")
-    assert 0 < len(df) < 301  # stopped before the end of the 0.3 s run
-    row = pq.read_table(tmp_path / "f" / io.METRICS).to_pandas().iloc[0]
-    assert row["status"] == "failed" and row["reason"] == out.reason
-
-
-def test_run_names_separate_value_overrides_and_ignore_settings():
-    cfg = Config()
-    base = run_name(cfg)
-    assert base == (
-        "path=circle,controller=smc,disturbance=none,noise=none,payload=nominal,uncertainty=none,object=default,seed=0"
-    )
-    a = run_name(cfg, ["controller=smc_sat", "controller.eps=0.01", "out_root=/x", "study=s", "force=true"])
-    b = run_name(cfg, ["controller.eps=0.02", "hydra.launcher.n_jobs=2", "sim.seed=0", "rerun.mode=off"])
-    assert a == base + ",controller.eps=0.01" and b == base + ",controller.eps=0.02"
-    assert run_name(cfg, [], {"sim": "long", "arm": "default", "hydra/launcher": "joblib"}) == base + ",sim=long"

@@ -14,9 +14,9 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ValidationError
 
-from dualarm.cli import CONF_DIR
+from dualarm.cli.schema import AppConfig, to_app_config
 from dualarm.config import Config, ConfigError
-from dualarm.schema import to_app_config
+from dualarm.locations import CONF_DIR
 
 OPTIONS = sorted(
     (group.name, opt.stem) for group in CONF_DIR.iterdir() if group.is_dir() for opt in group.glob("*.yaml")
@@ -67,8 +67,10 @@ def test_every_option_composes_and_validates(compose_with, group, option):
 
 
 def test_default_composition_is_the_dataclass_defaults(compose_with):
-    """Each default is written once: the YAML defaults change nothing in Config()."""
+    """Each default is written once: the YAML defaults change nothing in Config(), nor in the settings."""
     assert to_app_config(compose_with()).config == Config()
+    # The run settings too (the Rerun mode once disagreed: off in the schema, save in the YAML).
+    assert to_app_config(compose_with()) == AppConfig()
 
 
 def test_presets_match_the_issue(compose_with):

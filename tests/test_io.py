@@ -1,6 +1,11 @@
-"""Parquet results (:mod:`dualarm.io`): schema and metadata round-trip, atomic writes, robust reading."""
+"""Parquet results (:mod:`dualarm.io`): the metrics table, time series, atomic writes, robust reading."""
 
 from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
 
 import pandas as pd
 import pyarrow as pa
@@ -10,6 +15,8 @@ import pytest
 import dualarm
 from dualarm import io
 from dualarm.config import Config
+from dualarm.engine import run_configs
+from dualarm.locations import METRICS, PARTS_DIR, TIMESERIES
 from dualarm.simulation import COLUMNS, simulate
 
 SHORT = dict(duration=0.05)  # 51 control steps: enough rows to check the scheme, fast
@@ -21,38 +28,58 @@ def result():
 
 
 @pytest.fixture
-def run_dir(tmp_path, result):
-    d = tmp_path / "study" / "run_a"
-    io.write_run(d, result, "rid-1", extra_meta={"command": "dualarm path=square"})
-    return d
+def study(tmp_path):
+    cfgs = [Config().replace(sim=dict(**SHORT, seed=s), noise=dict(name="encoder", sigma=1e-4)) for s in (0, 1)]
+    cfgs.append(Config().replace(sim=SHORT, path=dict(name="square", kind="square")))
+    run_configs(cfgs, tmp_path / "study", names=["a", "b", "sq"], scenarios=["n", "n", "s"])
+    return tmp_path / "study"
 
 
-def test_timeseries_schema_and_metadata_round_trip(run_dir, result):
-    df, meta = io.read_timeseries(run_dir)
+def test_timeseries_schema_and_metadata_round_trip(tmp_path, result):
+    io.write_timeseries(tmp_path / "run_a", result, "rid-1", {"command": "dualarm path=square"})
+    df, meta = io.read_timeseries(tmp_path / "run_a")
     assert list(df.columns) == list(COLUMNS)
     # One row per control step, t = 0 .. duration inclusive.
     assert len(df) == round(SHORT["duration"] / result.config.sim.dt) + 1
     assert df["t"].iloc[-1] == pytest.approx(SHORT["duration"], abs=1e-12)  # float sum of 50 steps of 1e-3
-    schema = pq.read_schema(run_dir / io.TIMESERIES)
+    schema = pq.read_schema(tmp_path / "run_a" / TIMESERIES)
     assert all(schema.field(c).type == pa.float64() for c in COLUMNS)
     assert meta["config"] == result.config.to_dict()
     assert Config.from_dict(meta["config"]) == result.config  # the embedded config rebuilds the run's
     assert meta["version"] == dualarm.__version__
-    assert meta["run_id"] == "rid-1"
-    assert meta["command"] == "dualarm path=square"
+    assert meta["run_id"] == "rid-1" and meta["command"] == "dualarm path=square"
+    assert io.timeseries_rows(tmp_path / "run_a" / TIMESERIES) == len(df)
 
 
-def test_metrics_row_has_choices_and_the_same_metadata(run_dir, result):
-    meta = io.read_meta(run_dir / io.METRICS)
-    assert meta["config"] == result.config.to_dict()
-    df = pq.read_table(run_dir / io.METRICS).to_pandas()
-    assert len(df) == 1
-    row = df.iloc[0]
-    for key in ("path", "controller", "disturbance", "noise", "payload", "uncertainty", "object"):
-        assert row[key] == result.config.choices[key]
-    assert row["path"] == "square"
-    assert row["seed"] == 0 and row["status"] == "ok" and row["run_id"] == "rid-1"
-    assert row["config_hash"] == io.config_hash(result.config)
+def test_the_study_table_has_one_row_per_run_with_config_and_metrics(study):
+    table = pq.read_table(study / METRICS)
+    assert table.num_rows == 3
+    assert not list((study / PARTS_DIR).glob("*.parquet"))  # every part merged into the table
+    df = table.to_pandas().set_index("run_dir")
+    sq = df.loc["sq"]
+    assert (sq["path"], sq["controller"], sq["scenario"], sq["status"]) == ("square", "smc", "s", "ok")
+    assert sq["path.kind"] == "square" and sq["sim.duration"] == 0.05 and list(sq["controller.kp"]) == [2000, 2000, 450]
+    assert sq["run_id"] == sq["config_hash"] == io.config_hash(Config.from_dict(__import__("json").loads(sq["config"])))
+    assert df.loc["b", "seed"] == 1 and df.loc["b", "noise.sigma"] == 1e-4
+    assert df.loc["a", "ise11"] > 0 and df.loc["a", "rows"] == 51 and bool(df.loc["a", "timeseries"])
+    # The run's time series is reached from the table by its folder.
+    ts, meta = io.read_timeseries(study / "sq")
+    assert meta["run_id"] == sq["run_id"] and len(ts) == sq["rows"]
+
+
+def test_files_respect_the_umask(tmp_path, result):
+    """A bare temporary file is 0600; the results must be readable by the group and others under umask 022."""
+    code = (
+        "import os; os.umask(0o022);"
+        "from dualarm import Config, io, simulate;"
+        "r = simulate(Config().replace(sim=dict(duration=0.01)));"
+        f"io.write_timeseries({str(tmp_path / 'r')!r}, r, 'x');"
+        f"io.write_part({str(tmp_path)!r}, [{{'run_id': 'x', 'run_dir': 'r', 'finished': 1.0}}]);"
+        f"io.consolidate({str(tmp_path)!r})"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+    for path in (tmp_path / "r" / TIMESERIES, tmp_path / METRICS):
+        assert stat.S_IMODE(path.stat().st_mode) == 0o644, path
 
 
 def test_failed_write_leaves_no_partial_file(tmp_path, monkeypatch):
@@ -75,40 +102,51 @@ def test_failed_write_leaves_no_partial_file(tmp_path, monkeypatch):
     assert pq.read_table(target).to_pandas()["a"].tolist() == [1.0, 2.0]  # the old file is intact
 
 
-def test_interrupted_run_is_not_complete(tmp_path, result, monkeypatch):
-    """The metrics file, written last, is what marks a run complete."""
-    d = tmp_path / "run"
-    real = io.write_table_atomic
-
-    def fail_on_metrics(df, path, metadata, **kwargs):
-        if path.name == io.METRICS:
-            raise KeyboardInterrupt
-        real(df, path, metadata, **kwargs)
-
-    monkeypatch.setattr(io, "write_table_atomic", fail_on_metrics)
-    with pytest.raises(KeyboardInterrupt):
-        io.write_run(d, result, "rid")
-    assert (d / io.TIMESERIES).exists() and not (d / io.METRICS).exists()
-    assert not io.is_complete(d, io.config_hash(result.config))
-    _, problems = io.read_metrics(tmp_path)
-    assert any("incomplete run" in p and "run" in p for p in problems)
+def test_parts_are_read_before_and_after_they_are_merged(study):
+    extra = pq.read_table(study / METRICS).to_pylist()[:1]
+    extra[0].update(run_id="0000000000000000", run_dir="x", finished=extra[0]["finished"] + 1)
+    io.write_part(study, extra)
+    table, problems = io.read_study(study)
+    assert problems == [] and table.num_rows == 4  # the table and the unmerged part, together
+    assert io.consolidate(study) == 1
+    assert pq.read_table(study / METRICS).num_rows == 4 and not list((study / PARTS_DIR).glob("*.parquet"))
 
 
-def test_read_metrics_skips_corrupt_and_foreign_files(tmp_path, run_dir):
-    root = run_dir.parent
-    (root / "corrupt").mkdir()
-    (root / "corrupt" / io.METRICS).write_bytes(b"PAR1 this is not parquet")
-    (root / "foreign").mkdir()
-    pd.DataFrame({"x": [1, 2]}).to_parquet(root / "foreign" / io.METRICS)  # no dualarm metadata
-    df, problems = io.read_metrics(root)
-    assert df["run_dir"].tolist() == ["run_a"]
+def test_a_rerun_replaces_the_old_row(study):
+    """Two rows of one run (same id, or same folder): the later one counts."""
+    rows = pq.read_table(study / METRICS).to_pylist()
+    a = next(r for r in rows if r["run_dir"] == "a")
+    newer = dict(a, finished=a["finished"] + 10, ise11=-1.0)
+    other_config_same_folder = dict(a, run_id="ffffffffffffffff", finished=a["finished"] + 20, ise11=-2.0)
+    io.write_part(study, [newer])
+    table, _ = io.read_study(study)
+    assert table.num_rows == 3 and -1.0 in table.column("ise11").to_pylist()
+    io.write_part(study, [other_config_same_folder])
+    table, _ = io.read_study(study)
+    got = [r for r in table.to_pylist() if r["run_dir"] == "a"]
+    assert len(got) == 1 and got[0]["ise11"] == -2.0 and table.num_rows == 3
+
+
+def test_read_metrics_skips_corrupt_and_foreign_files(study):
+    (study / PARTS_DIR).mkdir(exist_ok=True)
+    (study / PARTS_DIR / "corrupt.parquet").write_bytes(b"PAR1 this is not parquet")
+    pd.DataFrame({"x": [1, 2]}).to_parquet(study / PARTS_DIR / "foreign.parquet")  # not a dualarm table
+    df, problems = io.read_metrics(study)
+    assert sorted(df["run_dir"]) == ["a", "b", "sq"]
     assert len(problems) == 2
-    assert any("corrupt" in p for p in problems) and any("foreign" in p and "not a dualarm file" in p for p in problems)
+    assert any("corrupt" in p for p in problems) and any("foreign" in p and "not a dualarm" in p for p in problems)
+    # A damaged part is never merged into the table, nor deleted.
+    io.consolidate(study)
+    assert (study / PARTS_DIR / "corrupt.parquet").exists()
 
 
-def test_is_complete_needs_the_same_config(run_dir, result):
-    assert io.is_complete(run_dir, io.config_hash(result.config))
-    other = result.config.replace(payload=dict(mass=2.0))
-    assert not io.is_complete(run_dir, io.config_hash(other))
-    (run_dir / io.METRICS).write_bytes(b"garbage")
-    assert not io.is_complete(run_dir, io.config_hash(result.config))
+def test_dead_temporaries_are_found_by_host_and_pid(tmp_path):
+    live = io.temporary_name(tmp_path / "x.parquet")
+    dead_pid = 2**22 + 12345  # above the default pid_max of 4194304: no such process
+    dead = tmp_path / f".y.parquet~{dead_pid}~abc~{io.HOST}.tmp"
+    other_host = tmp_path / f".z.parquet~{dead_pid}~abc~elsewhere.example.org.tmp"
+    for p in (live, dead, other_host):
+        p.write_bytes(b"")
+    assert io.temporary_owner(live) == (io.HOST, os.getpid())
+    assert io.temporary_owner(other_host) == ("elsewhere.example.org", dead_pid)  # a host name with dots
+    assert io.dead_temporaries(tmp_path) == [dead]

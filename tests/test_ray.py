@@ -1,14 +1,14 @@
-"""A real local Ray cluster: a sweep through Hydra's Ray launcher, and batched blocks as Ray tasks.
+"""A real local Ray cluster: the engine's units as Ray tasks, and a sweep through Hydra's Ray launcher.
 
 Needs the Ray environment (hydra-ray-launcher cannot share one with the joblib
 launcher: their cloudpickle pins conflict). Without ``ray`` the module is skipped.
 Run it with (see the README)::
 
-    /work/venv-ray/bin/python -m pytest -m ray tests/test_ray.py
+    .venv-ray/bin/python -m pytest -m ray tests/test_ray.py
 
 The head node is started by this test on 127.0.0.1 with 2 CPUs and stopped at the end;
-the Hydra sweep is a separate driver (the ``dualarm`` command) that connects to it by
-address, as a sweep on a real cluster would.
+the sweeps are separate drivers (the ``dualarm`` command) that connect to it by address,
+as a sweep on a real cluster would.
 """
 
 from __future__ import annotations
@@ -25,19 +25,22 @@ import pytest
 # Keep the whole cluster on the loopback interface. Ray otherwise replaces 127.0.0.1 by the
 # machine's routable address and listens on every interface (it does so even for
 # --node-ip-address=127.0.0.1); this switch (read when ray is imported, and inherited by the
-# Hydra driver started below) makes it use and bind 127.0.0.1 only.
+# drivers started below) makes it use and bind 127.0.0.1 only.
 os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
 ray = pytest.importorskip("ray")
 pytest.importorskip("hydra_plugins.hydra_ray_launcher")
 
-from dualarm import batch, io, simulate  # noqa: E402
+from dualarm import Config, io, simulate  # noqa: E402
+from dualarm.engine import Job, Plan, RayPool, execute  # noqa: E402
+from dualarm.locations import METRICS  # noqa: E402
 
 pytestmark = pytest.mark.ray
 
-# 0.3 s runs (300 control steps) keep the sweep to seconds; the physics is tested elsewhere.
+# 0.3 s runs (300 control steps) keep the sweeps to seconds; the physics is tested elsewhere.
 DURATION = 0.3
 ENCODER = {"name": "encoder", "sigma": 1e-4, "velocity": "filtered_difference"}
-CONTROLLERS = {"smc": {"controller": {"kind": "smc"}}, "pd": {"controller": {"kind": "pd"}}}
+CONTROLLERS = {"smc": {"kind": "smc", "name": "smc"}, "pd": {"kind": "pd", "name": "pd"}}
+SCRIPT = Path(sys.executable).parent / "dualarm"
 
 
 @pytest.fixture(scope="module")
@@ -60,72 +63,65 @@ def cluster():
         shutil.rmtree(temp, ignore_errors=True)
 
 
-def test_hydra_ray_launcher_sweep(cluster, tmp_path):
-    script = Path(sys.executable).parent / "dualarm"
-    if not script.exists():
-        pytest.skip(f"no dualarm console script beside {sys.executable}")
-    seeds = (0, 1)
-    args = [
-        str(script),
-        "-m",
-        "controller=smc,pd",
-        "noise=encoder",
-        f"sim.seed={','.join(map(str, seeds))}",
-        f"sim.duration={DURATION}",
-        "timeseries=false",
-        f"out_root={tmp_path}",
-        "study=ray",
-        "hydra/launcher=ray",
-        f"hydra.launcher.ray.init.address={cluster}",
-        # The launcher adds object_store_memory to ray.init; Ray refuses it when joining an
-        # existing cluster, so it is set to null here.
-        "+hydra.launcher.ray.init.object_store_memory=null",
-        "+hydra.launcher.ray.remote.num_cpus=1",
-    ]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=240, cwd=tmp_path)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    assert "Ray Launcher is launching 4 jobs" in proc.stdout + proc.stderr
-    metrics, problems = io.read_metrics(tmp_path / "ray")
-    assert problems == []
-    assert len(metrics) == 4 and (metrics["status"] == "ok").all()
-    # Every result is the run simulate() gives in this process for the same configuration:
-    # same hash (so merge_results dedups Hydra and batched results), same numbers.
-    base = batch.Config().replace(sim=dict(duration=DURATION))
+def _config(controller: str, seed: int) -> Config:
+    return Config().replace(controller=CONTROLLERS[controller], noise=ENCODER, sim=dict(duration=DURATION, seed=seed))
+
+
+def _check(study: Path, n: int) -> None:
+    """Every run is the run simulate() gives here for the same configuration: same hash, same numbers."""
+    table, problems = io.read_study(study)
+    assert problems == [] and table.num_rows == n
+    rows = {r["run_id"]: r for r in table.to_pylist()}
     for c in CONTROLLERS:
-        for seed in seeds:
-            cfg = batch.make_config(base, CONTROLLERS[c], {"noise": ENCODER}, seed, c)
-            row = metrics[metrics["config_hash"] == io.config_hash(cfg)]
-            assert len(row) == 1, f"no result for {c} seed {seed}"
+        for seed in (0, 1):
+            cfg = _config(c, seed)
+            row = rows[io.config_hash(cfg)]
             expected = simulate(cfg).metrics
             for key in ("ise11", "ise12", "ise23", "squeeze_rms_N"):
-                # Same compiled code on the same machine: only summation order could differ.
-                assert row[key].iloc[0] == pytest.approx(expected[key], rel=1e-12)
+                assert row[key] == expected[key]  # the same compiled code on the same machine: bit-identical
 
 
-def test_batched_blocks_as_ray_tasks(cluster, tmp_path):
-    study = batch.Study.from_overrides(
-        "ray_batched",
-        batch.Config().replace(sim=dict(duration=DURATION)),
-        CONTROLLERS,
-        {"noise": {"noise": ENCODER}},
-        seeds=range(6),
-        block_size=3,
-    )
-    blocks = batch.plan_blocks(study)
+def test_engine_units_as_ray_tasks(cluster, tmp_path):
+    """The engine's own Ray backend: the plan's units go to the cluster as tasks."""
+    jobs = [
+        Job(_config(c, s), tmp_path / "units", f"{c},seed={s}", timeseries=False) for c in CONTROLLERS for s in (0, 1)
+    ]
+    result = execute(Plan(jobs), pool=RayPool(cluster), progress=False)
+    assert [o.status for o in result.outcomes] == ["ok"] * 4
+    _check(tmp_path / "units", 4)
+    # Run again: every run is complete, nothing goes to the cluster.
+    again = execute(Plan(jobs), pool=RayPool(cluster), progress=False)
+    assert [o.status for o in again.outcomes] == ["skipped"] * 4
 
-    @ray.remote(num_cpus=1)
-    def run(block: batch.Block) -> int:
-        template = study.config(block.controller, block.scenario, block.seeds[0])
-        return len(batch.run_unit(template, block.scenario, block.seeds, str(tmp_path), study=study.name))
 
-    counts = ray.get([run.remote(b) for b in blocks], timeout=180)
-    assert counts == [3] * len(blocks)
-    metrics, problems = batch.read_batched(tmp_path)
-    assert problems == [] and len(metrics) == 12 and (metrics["status"] == "ok").all()
-    assert metrics["config_hash"].is_unique
-    # The same study run locally afterwards finds every block complete: nothing is redone.
-    again = batch.run_study_batched(study, n_workers=1, out_dir=tmp_path, progress=None)
-    assert again.n_runs == 0 and sorted(again.skipped) == sorted(b.block_id for b in blocks)
+def _sweep(tmp_path: Path, study: str, *launcher: str) -> subprocess.CompletedProcess:
+    args = [str(SCRIPT), "-m", "controller=smc,pd", "noise=encoder", "sim.seed=0,1", f"sim.duration={DURATION}",
+            "timeseries=false", "rerun=off", f"out_root={tmp_path}", f"study={study}", *launcher]  # fmt: skip
+    return subprocess.run(args, capture_output=True, text=True, timeout=240, cwd=tmp_path)
+
+
+def test_dualarm_launcher_with_the_ray_backend(cluster, tmp_path):
+    proc = _sweep(tmp_path, "engine_ray", "hydra.launcher.backend=ray", f"hydra.launcher.ray_address={cluster}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "4 runs to do on" in proc.stdout and "(Ray)" in proc.stdout
+    assert "4 simulated (4 ok" in proc.stdout
+    _check(tmp_path / "engine_ray", 4)
+
+
+def test_hydra_ray_launcher_sweep(cluster, tmp_path):
+    """Hydra's own Ray launcher stays selectable: each job runs the task function on the cluster."""
+    proc = _sweep(
+        tmp_path, "hydra_ray", "hydra/launcher=ray", f"hydra.launcher.ray.init.address={cluster}",
+        # The launcher adds object_store_memory to ray.init; Ray refuses it when joining an
+        # existing cluster, so it is set to null here.
+        "+hydra.launcher.ray.init.object_store_memory=null", "+hydra.launcher.ray.remote.num_cpus=1",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "Ray Launcher is launching 4 jobs" in proc.stdout + proc.stderr
+    # The outcomes come back to the driver as Hydra JobReturns: the summary counts every job.
+    assert "4 simulated (4 ok" in proc.stdout, proc.stdout
+    _check(tmp_path / "hydra_ray", 4)
+    assert (tmp_path / "hydra_ray" / METRICS).exists()  # the driver merged the jobs' parts
 
 
 def test_cluster_is_on_loopback_only(cluster):

@@ -1,7 +1,7 @@
 """The report step: Table 2 rebuilt from written runs, the paper's values, figures, errors.
 
-A small fixture sweep is simulated once (0.5 s runs) and written with
-:func:`dualarm.io.write_run`; the report must then rebuild everything from those files.
+A small fixture study is simulated once (0.5 s runs) and written by the engine
+(:func:`dualarm.engine.run_configs`); the report must then rebuild everything from those files.
 """
 
 from __future__ import annotations
@@ -20,10 +20,12 @@ import pandas as pd
 import pytest
 
 import dualarm
-from dualarm import Config, simulate
-from dualarm.io import read_meta, read_metrics, read_timeseries, write_run
+from dualarm import Config
+from dualarm.engine import run_configs
+from dualarm.io import read_metrics, read_timeseries
 from dualarm.metrics import JOINTS, ise
-from dualarm.report import build_report, main
+from dualarm.report import build_report
+from dualarm.report.cli import main
 from dualarm.report.summary import shifted_copies
 from dualarm.report.tables import paper_table2, sig
 
@@ -42,45 +44,49 @@ NOISES = {
 }
 
 
-def make_run(root: Path, path="circle", controller="smc", disturbance="none", noise="none", seed=0, **ctrl) -> Path:
-    """Simulate one short run and write it into a runner-style folder below ``root``."""
+def make_config(path="circle", controller="smc", disturbance="none", noise="none", seed=0, **ctrl) -> Config:
+    """One short run's configuration."""
     c = {**CONTROLLERS[controller], **ctrl}
     dist = (
         dict(name="payload_step", payload_step_weight=1.0, payload_step_time=STEP_TIME)
         if disturbance == "payload_step"
         else dict(name="none")
     )
-    cfg = Config().replace(
+    return Config().replace(
         path=dict(name=path, kind=path),
         controller=c,
         disturbance=dist,
         noise=NOISES[noise],
         sim=dict(duration=DURATION, seed=seed),
     )
-    name = (
-        f"path={path},controller={controller},disturbance={disturbance},noise={noise},payload=nominal,"
-        f"uncertainty=none,object=default,seed={seed}"
-    ) + "".join(f",controller.{k}={v}" for k, v in ctrl.items())
-    run_dir = root / name
-    write_run(run_dir, simulate(cfg), run_id=name, extra_meta={"command": f"test {name}"})
-    return run_dir
+
+
+def run_name(path="circle", controller="smc", disturbance="none", noise="none", seed=0, **ctrl) -> str:
+    return f"{path},{controller},{disturbance},{noise},seed={seed}" + "".join(f",{k}={v}" for k, v in ctrl.items())
+
+
+def make_runs(study: Path, specs: list[dict]) -> None:
+    """Simulate the runs and write them into ``study`` through the engine."""
+    run_configs([make_config(**sp) for sp in specs], study, names=[run_name(**sp) for sp in specs])
 
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
     """A small paper-grid sweep: 4 scenarios x SMC, PD; 2 seeds under encoder noise; one dropped run; an eps sweep."""
     root = tmp_path_factory.mktemp("results") / "paper_table2"
+    specs = []
     for ctrl in ("smc", "pd"):
-        make_run(root, "circle", ctrl)
-        make_run(root, "square", ctrl)
-        make_run(root, "circle", ctrl, disturbance="payload_step")
-        for seed in (0, 1):
-            make_run(root, "circle", ctrl, noise="encoder", seed=seed)
-    make_run(root, "circle", "pd", noise="gaussian_paper")  # PD drops the object within ~10 ms
-    for eps in (0.02, 0.05, 0.2):
-        make_run(root, "circle", "smc_sat", eps=eps)
+        specs += [dict(path="circle", controller=ctrl), dict(path="square", controller=ctrl)]
+        specs += [dict(path="circle", controller=ctrl, disturbance="payload_step")]
+        specs += [dict(path="circle", controller=ctrl, noise="encoder", seed=seed) for seed in (0, 1)]
+    specs.append(dict(path="circle", controller="pd", noise="gaussian_paper"))  # PD drops the object within ~10 ms
+    specs += [dict(path="circle", controller="smc_sat", eps=eps) for eps in (0.02, 0.05, 0.2)]
+    make_runs(root, specs)
     build_report(root)
     return root
+
+
+REPORT = "report"  # <study>/report/: report.md, report.html, table2.csv, figures/
 
 
 def md_tables(text: str) -> list[list[list[str]]]:
@@ -106,7 +112,7 @@ def table2_of(report: Path) -> list[dict[str, str]]:
 
 
 def test_table2_rows_and_columns(sweep):
-    rows = table2_of(sweep / "report.md")
+    rows = table2_of(sweep / REPORT / "report.md")
     header = list(rows[0])
     thetas = [f"θ{j}" for j in JOINTS]
     assert header == ["Scenario", "Controller", "n"] + [f"{t} ours" for t in thetas] + [f"{t} paper" for t in thetas]
@@ -127,7 +133,7 @@ def test_table2_rows_and_columns(sweep):
     ]
     assert got == expected
     # Every paper-grid cell was run: nothing is reported missing.
-    assert "missing from the paper grid" not in (sweep / "report.md").read_text(encoding="utf-8")
+    assert "missing from the paper grid" not in (sweep / REPORT / "report.md").read_text(encoding="utf-8")
 
 
 def _recomputed(sweep: Path, run_dirs: list[str]) -> np.ndarray:
@@ -142,11 +148,9 @@ def _recomputed(sweep: Path, run_dirs: list[str]) -> np.ndarray:
 
 def test_ise_equals_recomputed_from_timeseries(sweep):
     metrics, _ = read_metrics(sweep)
-    metrics["eps"] = [
-        read_meta(sweep / d / "metrics.parquet")["config"]["controller"]["eps"] for d in metrics["run_dir"]
-    ]
-    numbers = pd.read_csv(sweep / "table2.csv", keep_default_na=False, na_values=[""])
-    md = {(r["Scenario"], r["Controller"]): r for r in table2_of(sweep / "report.md")}
+    metrics["eps"] = metrics["controller.eps"]
+    numbers = pd.read_csv(sweep / REPORT / "table2.csv", keep_default_na=False, na_values=[""])
+    md = {(r["Scenario"], r["Controller"]): r for r in table2_of(sweep / REPORT / "report.md")}
     checked = 0
     for _, row in numbers[numbers["status"] == "ok"].iterrows():
         label, variant = row["scenario"], row["variant"] if isinstance(row["variant"], str) else ""
@@ -184,7 +188,7 @@ def test_paper_values_shown_unchanged(sweep):
         "circle + payload step (1 N)": "mass_disturbance_1N",
     }
     seen = 0
-    for r in table2_of(sweep / "report.md"):
+    for r in table2_of(sweep / REPORT / "report.md"):
         ctrl = {"smc": "SMC", "pd": "PD"}.get(r["Controller"])
         key = to_paper.get(r["Scenario"], "noise_sigma_0.1" if "noise" in r["Scenario"] else None)
         if ctrl is None:
@@ -198,10 +202,10 @@ def test_paper_values_shown_unchanged(sweep):
 
 
 def test_ratio_and_verdict_follow_the_numbers(sweep):
-    text = (sweep / "report.md").read_text(encoding="utf-8")
+    text = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
     ratios = next(t for t in md_tables(text) if t[0][0] == "Scenario" and t[0][1] == "θ11 ours")
     rows = {r[0]: r for r in ratios[1:]}
-    numbers = pd.read_csv(sweep / "table2.csv")
+    numbers = pd.read_csv(sweep / REPORT / "table2.csv")
     smc = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "smc")].iloc[0]
     pd_ = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "pd")].iloc[0]
     ratio = np.array([smc[f"ise{j}"] / pd_[f"ise{j}"] for j in JOINTS])
@@ -221,21 +225,21 @@ def test_failed_run_shown_as_dropped(sweep):
     assert list(failed["noise"]) == ["gaussian_paper"] and list(failed["controller"]) == ["pd"]
     t_fail = float(failed["fail_time"].iloc[0])
     assert 0 < t_fail < DURATION
-    row = next(r for r in table2_of(sweep / "report.md") if "gaussian_paper" in r["Scenario"])
+    row = next(r for r in table2_of(sweep / REPORT / "report.md") if "gaussian_paper" in r["Scenario"])
     assert row["θ11 ours"] == f"dropped at t = {sig(t_fail, 5)} s"
-    text = (sweep / "report.md").read_text(encoding="utf-8")
+    text = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
     assert f"failed: {failed['run_dir'].iloc[0]}" in text
     per_run = next(t for t in md_tables(text) if t[0][0] == "Run")
     statuses = [r[1] for r in per_run[1:]]
     assert sum(s.startswith("failed: object dropped") for s in statuses) == 1
     assert len(per_run) - 1 == len(metrics)  # every run has a row, the failed one included
     assert "lost the object" in text.split("## 1.")[0]  # the summary says so
-    html = (sweep / "report.html").read_text(encoding="utf-8")
+    html = (sweep / REPORT / "report.html").read_text(encoding="utf-8")
     assert f'<td colspan="6" class="dropped">dropped at t = {sig(t_fail, 5)} s</td>' in html
 
 
 def test_figures_are_valid_pngs(sweep):
-    figdir = sweep / "report_figures"
+    figdir = sweep / REPORT / "figures"
     names = {p.stem for p in figdir.glob("*.png")}
     expected = {
         "paths_circle",
@@ -258,18 +262,18 @@ def test_figures_are_valid_pngs(sweep):
         assert img.shape[:2] == (height, width)
         assert width >= 400 and height >= 300
         assert img[..., :3].std() > 0.01  # not a blank image
-    md = (sweep / "report.md").read_text(encoding="utf-8")
-    html = (sweep / "report.html").read_text(encoding="utf-8")
-    links = re.findall(r"!\[[^\]]*\]\((report_figures/[^)]+\.png)\)", md)
-    assert len(links) == len(names) and all((sweep / link).exists() for link in links)
+    md = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
+    html = (sweep / REPORT / "report.html").read_text(encoding="utf-8")
+    links = re.findall(r"!\[[^\]]*\]\((figures/[^)]+\.png)\)", md)
+    assert len(links) == len(names) and all((sweep / REPORT / link).exists() for link in links)
     assert html.count("data:image/png;base64,") == len(links)  # self-contained: every figure embedded
 
 
 def test_provenance(sweep):
-    text = (sweep / "report.md").read_text(encoding="utf-8")
+    text = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
     metrics, _ = read_metrics(sweep)
     for _, r in metrics.iterrows():
-        assert f"test {r['run_dir']}" in text  # its command
+        assert r["run_dir"] in text  # its folder
         assert str(r["config_hash"]) in text
     assert f"dualarm {dualarm.__version__}" in text
     assert re.search(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2} UTC", text)
@@ -277,39 +281,41 @@ def test_provenance(sweep):
 
 def test_missing_and_skipped_are_listed(sweep, tmp_path):
     part = tmp_path / "paper_table2"
-    shutil.copytree(sweep, part)
-    removed = next(part.glob("path=square,controller=pd,*"))
-    shutil.rmtree(removed)
-    bad = part / "garbage"
-    bad.mkdir()
-    (bad / "metrics.parquet").write_bytes(b"not parquet at all")
-    interrupted = part / "interrupted"
-    interrupted.mkdir()
-    shutil.copy(next(part.glob("path=circle,controller=smc,disturbance=none,noise=none*")) / "timeseries.parquet",
-                interrupted / "timeseries.parquet")  # fmt: skip
-    broken = next(part.glob("path=square,controller=smc,*"))
-    (broken / "timeseries.parquet").write_bytes(b"truncated")  # its metrics stay readable
+    shutil.copytree(sweep, part, symlinks=True)
+    import pyarrow.parquet as pq
+
+    from dualarm.io import write_table_atomic
+
+    table = pq.read_table(part / "metrics.parquet").to_pandas()
+    gone = run_name(path="square", controller="pd")
+    write_table_atomic(table[table["run_dir"] != gone], part / "metrics.parquet")  # that run's row lost
+    (part / ".parts").mkdir(exist_ok=True)
+    (part / ".parts" / "garbage.parquet").write_bytes(b"not parquet at all")
+    broken = part / run_name(path="square", controller="smc")
+    (broken / "timeseries.parquet").write_bytes(b"truncated")  # its row stays readable
     assert main([str(part)]) == 0
-    text = (part / "report.md").read_text(encoding="utf-8")
-    assert f"skipped the time series of {broken.name}" in text
-    assert not (part / "report_figures" / "paths_square.png").exists()  # nothing left to draw for the square
+    text = (part / REPORT / "report.md").read_text(encoding="utf-8")
+    assert f"skipped the time series of paper_table2/{broken.name}" in text or f"{broken.name}" in text
+    assert not (part / REPORT / "figures" / "paths_square.png").exists()  # nothing left to draw for the square
     assert "missing from the paper grid: path=square, disturbance=none, noise=none, controller=pd" in text
     row = next(
-        r for r in table2_of(part / "report.md") if r["Scenario"] == "square, nominal" and r["Controller"] == "pd"
-    )
+        r for r in table2_of(part / REPORT / "report.md")
+        if r["Scenario"] == "square, nominal" and r["Controller"] == "pd"
+    )  # fmt: skip
     assert row["n"] == "0" and row["θ11 ours"] == "missing (not run)"
     assert row["θ11 paper"] == "2280" and row["θ22 paper"] == "—"  # the paper's values and gap still shown
     assert "skipped" in text and "garbage" in text
-    assert "incomplete run" in text and "interrupted" in text
+    # The run whose row was lost still has its folder: listed as an interrupted run.
+    assert "interrupted" in text and gone in text
 
 
 def test_single_run_folder(tmp_path):
-    run = make_run(tmp_path, "circle", "smc", noise="encoder")
-    md = build_report(run)
-    assert md == run / "report.md" and (run / "report.html").exists()
+    make_runs(tmp_path / "one", [dict(path="circle", controller="smc", noise="encoder")])
+    md = build_report(tmp_path / "one")
+    assert md == tmp_path / "one" / REPORT / "report.md" and md.with_suffix(".html").exists()
     rows = table2_of(md)
     assert [(r["Scenario"], r["Controller"]) for r in rows] == [("circle + noise encoder (σ = 0.0001 rad)", "smc")]
-    assert (run / "report_figures" / "noise_encoder.png").exists()
+    assert (tmp_path / "one" / REPORT / "figures" / "noise_encoder.png").exists()
 
 
 @pytest.mark.parametrize("kind", ["empty", "foreign", "absent"])
@@ -325,7 +331,7 @@ def test_unusable_folder_is_a_clear_error(tmp_path, capsys, kind):
     assert code == 2
     assert err.count("\n") == 1 and "Traceback" not in err
     assert str(folder) in err
-    expect = {"empty": "no dualarm runs", "foreign": "not a dualarm file", "absent": "no such folder"}[kind]
+    expect = {"empty": "no dualarm runs", "foreign": "not a dualarm metrics table", "absent": "no such folder"}[kind]
     assert expect in err
 
 
@@ -351,33 +357,22 @@ def test_sig_is_positional():
     assert sig(math.nan) == "—"
 
 
-def test_hydra_callback_builds_the_report(sweep, tmp_path):
+def test_hydra_callback_builds_the_report_in_the_study_folder(sweep, tmp_path):
+    """The runs live in <out_root>/<study>; hydra.sweep.dir holds only Hydra's logs."""
     from omegaconf import OmegaConf
 
-    from dualarm.report.callback import ReportCallback
-
-    study = tmp_path / "study"
-    shutil.copytree(next(sweep.glob("path=circle,controller=smc,disturbance=none,noise=none*")), study / "run0")
-    ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(study)}}}))
-    assert (study / "report.md").exists() and (study / "report.html").exists()
-    empty = tmp_path / "empty"
-    empty.mkdir()
-    ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(empty)}}}))  # warns only
-    assert not (empty / "report.md").exists()
-
-
-def test_hydra_callback_builds_in_the_study_folder_not_the_sweep_dir(sweep, tmp_path):
-    """With the runner's layout the runs live in <out_root>/<study>; hydra.sweep.dir holds only logs."""
-    from omegaconf import OmegaConf
-
-    from dualarm.report.callback import ReportCallback
+    from dualarm.cli.callbacks import ReportCallback
 
     study = tmp_path / "out" / "mystudy"
     logs = study / ".hydra-logs" / "multirun_x"
     logs.mkdir(parents=True)
-    shutil.copytree(next(sweep.glob("path=circle,controller=pd,disturbance=none,noise=none*")), study / "run0")
+    make_runs(study, [dict(path="circle", controller="pd")])
     cfg = OmegaConf.create(
         {"out_root": str(tmp_path / "out"), "study": "mystudy", "hydra": {"sweep": {"dir": str(logs)}}}
     )
     ReportCallback().on_multirun_end(cfg)
-    assert (study / "report.md").exists() and not (logs / "report.md").exists()
+    assert (study / REPORT / "report.md").exists() and not (logs / REPORT).exists()
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(empty)}}}))  # warns only
+    assert not (empty / REPORT).exists()

@@ -1,9 +1,10 @@
-"""The report of a Monte Carlo study: batched results reach it, its statistics are the right ones.
+"""The report of a Monte Carlo study: its statistics are the right ones.
 
-A small batched study (4 seeds, 0.3 s runs) is simulated once with :func:`dualarm.batch.run_block`;
-the report's Monte Carlo numbers are then checked against statistics recomputed here with numpy
-and scipy from the merged metrics rows, never against the report's own code. The command
-``dualarm-study monte_carlo --batched`` is run end to end through its console script.
+A small study (4 seeds, 0.3 s runs, metrics only) is simulated once through the engine
+(:func:`dualarm.engine.run_configs`); the report's Monte Carlo numbers are then checked
+against statistics recomputed here with numpy and scipy from the metrics rows, never
+against the report's own code. ``dualarm-study monte_carlo`` runs end to end through its
+console script.
 """
 
 from __future__ import annotations
@@ -20,9 +21,11 @@ import pandas as pd
 import pytest
 from scipy import stats as sps
 
-from dualarm import Config, batch, io
+from dualarm import Config, io
+from dualarm.engine import run_configs
 from dualarm.metrics import ise
-from dualarm.report import build_report, main
+from dualarm.report import build_report
+from dualarm.report.cli import main
 from dualarm.report.load import load
 from dualarm.report.tables import sig
 
@@ -31,7 +34,10 @@ SEEDS = [0, 1, 2, 3]
 # 0.3 s = 300 control steps: noise, the payload step at 0.15 s, and a drop under the paper's noise.
 BASE = Config().replace(sim=dict(duration=0.3))
 ENCODER = {"name": "encoder", "sigma": 1e-4, "velocity": "filtered_difference"}
-CONTROLLERS = {"smc": {"controller": {"kind": "smc"}}, "pd": {"controller": {"kind": "pd"}}}
+CONTROLLERS = {
+    "smc": {"controller": {"kind": "smc", "name": "smc"}},
+    "pd": {"controller": {"kind": "pd", "name": "pd"}},
+}
 SCENARIOS = {
     "noise": {"noise": ENCODER},
     "payload_step": {
@@ -48,10 +54,25 @@ ISE = [f"ise{j}" for j in ("11", "12", "13", "21", "22", "23")]
 RTOL = 1e-12
 
 
+REPORT = "report"
+
+
+def run_study(root: Path, base: Config, seeds, scenarios, timeseries: bool = False) -> None:
+    """Every controller under every scenario over the seeds (common random numbers), into ``root``."""
+    cfgs, names, blocks = [], [], []
+    for sc, over in scenarios.items():
+        for c, c_over in CONTROLLERS.items():
+            for seed in seeds:
+                cfgs.append(base.replace(**c_over, **over, sim=dict(seed=seed)))
+                names.append(f"{sc},{c},seed={seed}")
+                blocks.append(sc)
+    run_configs(cfgs, root, names=names, scenarios=blocks, timeseries=timeseries)
+
+
 @pytest.fixture(scope="module")
 def study(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("mc") / "mc"
-    batch.run_block(BASE, SEEDS, CONTROLLERS, SCENARIOS, root, study="mc")
+    run_study(root, BASE, SEEDS, SCENARIOS)
     build_report(root)
     return root
 
@@ -73,7 +94,7 @@ def md_table(text: str, first: list[str]) -> list[dict[str, str]]:
 
 
 def merged(root: Path) -> pd.DataFrame:
-    df = batch.merge_results([root])
+    df = io.merge_results([root])
     df["ise_sum"] = df[ISE].sum(axis=1)
     return df
 
@@ -89,8 +110,8 @@ def t_interval(x: np.ndarray) -> tuple[float, float, float, float]:
 def test_summary_equals_independent_statistics(study):
     df = merged(study)
     assert len(df) == len(SEEDS) * len(CONTROLLERS) * len(SCENARIOS)
-    summ = pd.read_csv(study / "montecarlo_summary.csv")
-    md = md_table((study / "report.md").read_text(encoding="utf-8"), ["Scenario", "Controller", "Metric"])
+    summ = pd.read_csv(study / REPORT / "montecarlo_summary.csv")
+    md = md_table((study / REPORT / "report.md").read_text(encoding="utf-8"), ["Scenario", "Controller", "Metric"])
     md_rows = {(r["Scenario"], r["Controller"], r["Metric"]): r for r in md}
     checked = 0
     for (ctrl, sc), cell in df.groupby(["controller", "scenario"]):
@@ -129,7 +150,7 @@ def _is(label: str, metric: str) -> bool:
 
 def test_failed_runs_are_counted_never_averaged(study):
     df = merged(study)
-    summ = pd.read_csv(study / "montecarlo_summary.csv")
+    summ = pd.read_csv(study / REPORT / "montecarlo_summary.csv")
     cells = df[df["scenario"] == "paper_noise"]
     assert (cells["status"] != "ok").any(), "the paper's noise no longer drops the object: pick another failure"
     for ctrl, cell in cells.groupby("controller"):
@@ -145,8 +166,10 @@ def test_failed_runs_are_counted_never_averaged(study):
 
 def test_paired_win_fraction_is_a_direct_count(study):
     df = merged(study)
-    pair = pd.read_csv(study / "montecarlo_paired.csv")
-    md = md_table((study / "report.md").read_text(encoding="utf-8"), ["Scenario", "Metric", "Pairs", "SMC wins"])
+    pair = pd.read_csv(study / REPORT / "montecarlo_paired.csv")
+    md = md_table(
+        (study / REPORT / "report.md").read_text(encoding="utf-8"), ["Scenario", "Metric", "Pairs", "SMC wins"]
+    )
     for sc in ("noise", "payload_step"):
         cell = df[(df["scenario"] == sc) & (df["status"] == "ok")]
         smc = cell[cell["controller"] == "smc"].set_index("seed")
@@ -172,7 +195,7 @@ def test_paired_win_fraction_is_a_direct_count(study):
 def test_the_agree_paragraph_reports_the_monte_carlo_result(study):
     """The report's summary paragraph carries the paired result, recounted here from the metrics rows."""
     df = merged(study)
-    text = (study / "report.md").read_text(encoding="utf-8")
+    text = (study / REPORT / "report.md").read_text(encoding="utf-8")
     paragraph = text.split("## What agrees with the paper and what does not", 1)[1].split("\n## ", 1)[0]
     assert "Monte Carlo (SMC against PD, paired over common seeds" in paragraph
     for sc in ("noise", "payload_step"):
@@ -186,34 +209,36 @@ def test_the_agree_paragraph_reports_the_monte_carlo_result(study):
 
 
 def test_ise_sum_figure(study):
-    png = study / "report_figures" / "mc_ise_sum.png"
+    png = study / REPORT / "figures" / "mc_ise_sum.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5_000  # a drawn figure, not empty
-    assert "mc_ise_sum.png" in (study / "report.md").read_text(encoding="utf-8")
+    assert "mc_ise_sum.png" in (study / REPORT / "report.md").read_text(encoding="utf-8")
 
 
 def test_merged_copies_do_not_double_count(study, tmp_path):
     """The same runs in two folders (two machines' copies) give the same statistics, n unchanged."""
     a, b = tmp_path / "machines" / "a", tmp_path / "machines" / "b"
     for d in (a, b):
-        shutil.copytree(study / "metrics", d / "metrics")
-    single = pd.read_csv(study / "montecarlo_summary.csv")
-    for target, out in (([a, b], tmp_path / "out_list"), (tmp_path / "machines", None)):
-        md = build_report(target, out)
+        d.mkdir(parents=True)
+        shutil.copy(study / "metrics.parquet", d / "metrics.parquet")
+    single = pd.read_csv(study / REPORT / "montecarlo_summary.csv")
+    for target, out, merge in (([a, b], tmp_path / "out_list", False), (tmp_path / "machines", None, True)):
+        md = build_report(target, out, merge=merge)
         summ = pd.read_csv(md.parent / "montecarlo_summary.csv")
         pd.testing.assert_frame_equal(summ, single)
         text = md.read_text(encoding="utf-8")
         n = len(SEEDS) * len(CONTROLLERS) * len(SCENARIOS)
         assert f"— {n} run(s)" in text
         assert f"{n} run(s) found in more than one folder" in text
-    # The command line takes several folders too.
+    # The command line takes several folders too; a folder of several studies needs --merge.
     assert main([str(a), str(b), "--out", str(tmp_path / "cli_out")]) == 0
-    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "cli_out" / "montecarlo_summary.csv"), single)
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "cli_out" / REPORT / "montecarlo_summary.csv"), single)
+    assert main([str(tmp_path / "machines")]) == 2
 
 
-def test_batched_traces_are_read_per_run(tmp_path):
-    """With traces, a batched run's time series is read back for the figures, and its ISE matches the metrics."""
+def test_time_series_are_read_per_run(tmp_path):
+    """With time series, each run's series is read back for the figures, and its ISE matches the metrics."""
     root = tmp_path / "traced"
-    batch.run_block(BASE, [0, 1], CONTROLLERS, {"noise": SCENARIOS["noise"]}, root, traces=True, study="t")
+    run_study(root, BASE, [0, 1], {"noise": SCENARIOS["noise"]}, timeseries=True)
     res = load(root)
     assert len(res.runs) == 4
     for _, row in res.runs.iterrows():
@@ -221,14 +246,15 @@ def test_batched_traces_are_read_per_run(tmp_path):
         ts = res.timeseries(row["run_dir"])
         t = ts["t"].to_numpy()
         assert len(ts) == 301  # one run's rows only: 0.3 s at dt = 1 ms, both ends
-        # The metrics were computed from this very series: same function, same samples.
+        # The metrics were computed from this very series (numpy's trapezoid sums pairwise, the
+        # compiled pass in order: the round-off of 300 terms, relative 1e-12).
         np.testing.assert_allclose(ise(t, ts["e11"].to_numpy()), row["ise11"], rtol=1e-12)
     build_report(root)
-    assert (root / "report_figures" / "noise_encoder.png").exists()
+    assert (root / REPORT / "figures" / "noise_encoder.png").exists()
 
 
-def test_no_traces_reads_no_timeseries(study, monkeypatch):
-    """Without traces the report must not look for time series (fast for 1000 runs)."""
+def test_no_time_series_reads_no_time_series(study, monkeypatch):
+    """A metrics-only study must not look for time series (fast for 1000 runs)."""
     load_mod = sys.modules["dualarm.report.load"]  # the package attribute `load` is the function
 
     def boom(*a, **k):
@@ -247,48 +273,34 @@ def study_cmd(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
-def test_dualarm_study_batched_end_to_end(tmp_path):
+def test_dualarm_study_monte_carlo_end_to_end(tmp_path):
     out = tmp_path / "results"
-    proc = study_cmd("monte_carlo", "--batched", "--n-seeds", "3", "--jobs", "2", "--out", str(out),
-                     "sim.duration=0.2", cwd=tmp_path)  # fmt: skip
+    proc = study_cmd("monte_carlo", "--n-seeds", "3", "--jobs", "2", "--out", str(out), "sim.duration=0.2",
+                     cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
     folder = out / "monte_carlo"
-    runs, problems = batch.read_batched(folder)
+    runs, problems = io.read_metrics(folder)
     assert problems == [] and len(runs) == 3 * 2 * 2  # 3 seeds x (smc, pd) x (noise, payload_step)
     assert set(runs["t_end"]) == {0.2}  # the override reached every run
-    assert f"report: {folder / 'report.md'}" in proc.stdout
-    summ = pd.read_csv(folder / "montecarlo_summary.csv")
+    assert f"report: {folder / REPORT / 'report.md'}" in proc.stdout
+    summ = pd.read_csv(folder / REPORT / "montecarlo_summary.csv")
     assert set(summ["n"][summ["metric"] == "ise11"]) == {3}
-    assert "## Monte Carlo: spread over seeds" in (folder / "report.md").read_text(encoding="utf-8")
-    # Again: every block is complete, nothing is simulated.
-    again = study_cmd("monte_carlo", "--batched", "--n-seeds", "3", "--out", str(out), "sim.duration=0.2",
-                      "--no-report", cwd=tmp_path)  # fmt: skip
-    assert again.returncode == 0 and "0 runs in" in again.stdout and "4 skipped" in again.stdout
-    # The same study as Hydra jobs (2 seeds) into the same folder: the same configs (same
-    # config_hash), so the report still counts 12 runs.
-    hydra = study_cmd("monte_carlo", "--n-seeds", "2", "--out", str(out), "sim.duration=0.2", cwd=tmp_path)
-    assert hydra.returncode == 0, hydra.stderr[-2000:]
-    metrics, _ = io.read_metrics(folder)
-    assert len(metrics) == 8 and set(metrics["config_hash"]) <= set(runs["config_hash"])
-    text = (folder / "report.md").read_text(encoding="utf-8")
-    assert "— 12 run(s)" in text and "8 run(s) found in more than one folder" in text
-    # The per-run runs alone give their own Monte Carlo section, scenarios named by their choices.
-    per_run = tmp_path / "per_run"
-    shutil.copytree(folder, per_run, ignore=shutil.ignore_patterns("metrics", "report*"))
-    build_report(per_run)
-    summ = pd.read_csv(per_run / "montecarlo_summary.csv")
-    ise11 = summ[summ["metric"] == "ise11"]
-    assert set(ise11["n"]) == {2} and len(ise11) == 4
-    for _, r in ise11.iterrows():
-        sc = "payload_step" if "payload_step" in r["mc_scenario"] else "noise"
-        same = runs[(runs["scenario"] == sc) & (runs["controller"] == r["controller"]) & (runs["seed"] < 2)]
-        # Deterministic runs: the Hydra job and the batched run of one config are bit-identical.
-        np.testing.assert_allclose(r["mean"], same["ise11"].mean(), rtol=RTOL)
+    assert "## Monte Carlo: spread over seeds" in (folder / REPORT / "report.md").read_text(encoding="utf-8")
+    # Again: every run is complete, nothing is simulated.
+    again = study_cmd("monte_carlo", "--n-seeds", "3", "--out", str(out), "sim.duration=0.2", "--no-report",
+                      cwd=tmp_path)  # fmt: skip
+    assert again.returncode == 0 and "0 simulated" in again.stdout and "12 skipped" in again.stdout
+    # The same runs as plain dualarm -m jobs (2 seeds) are the same configs (same config_hash): skipped.
+    plain = subprocess.run(
+        [str(BIN / "dualarm"), "-m", "path=circle", "controller=smc,pd", "noise=encoder", "sim.seed=range(0,2)",
+         "timeseries=false", "rerun=off", "sim.duration=0.2", f"out_root={out}", "study=monte_carlo"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert plain.returncode == 0 and "4 skipped" in plain.stdout, plain.stdout
 
 
-def test_dualarm_study_batched_bad_input_is_one_line(tmp_path):
-    proc = study_cmd("monte_carlo", "--batched", "--n-seeds", "2", "--out", str(tmp_path), "sim.duration=-1",
-                     cwd=tmp_path)  # fmt: skip
+def test_dualarm_study_bad_input_is_one_line(tmp_path):
+    proc = study_cmd("monte_carlo", "--n-seeds", "2", "--out", str(tmp_path), "sim.duration=-1", cwd=tmp_path)
     lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
     assert proc.returncode == 2 and len(lines) == 1 and "sim.duration" in lines[0], lines
     assert not (tmp_path / "monte_carlo").exists()
@@ -296,9 +308,8 @@ def test_dualarm_study_batched_bad_input_is_one_line(tmp_path):
 
 def test_merged_studies_that_differ_stay_apart(tmp_path):
     """Two folders with the same scenario names but other configs (sim.duration) are not pooled or paired."""
-    cfgs = {"a": BASE, "b": BASE.replace(sim=dict(duration=0.2))}
-    for name, base in cfgs.items():
-        batch.run_block(base, [0, 1], CONTROLLERS, {"noise": SCENARIOS["noise"]}, tmp_path / name, study="mc")
+    for name, base in {"a": BASE, "b": BASE.replace(sim=dict(duration=0.2))}.items():
+        run_study(tmp_path / name, base, [0, 1], {"noise": SCENARIOS["noise"]})
     md = build_report([tmp_path / "a", tmp_path / "b"], tmp_path / "rep")
     summ = pd.read_csv(md.parent / "montecarlo_summary.csv")
     ise11 = summ[summ["metric"] == "ise11"]
@@ -308,15 +319,19 @@ def test_merged_studies_that_differ_stay_apart(tmp_path):
     assert set(pair.loc[pair["metric"] == "ise11", "n_pairs"]) == {2}
 
 
-def test_skipped_batch_files_and_running_blocks_are_listed(study, tmp_path):
+def test_skipped_files_and_running_runs_are_listed(study, tmp_path):
     part = tmp_path / "mc"
-    shutil.copytree(study / "metrics", part / "metrics")
-    unit = next((part / "metrics").rglob("*.parquet"))
-    (unit.parent / "garbage.parquet").write_bytes(b"not parquet")
-    (part / "_running").mkdir()
-    (part / "_running" / "noise.smc.s000004-000007.host.123").write_text("0\n")
+    part.mkdir()
+    shutil.copy(study / "metrics.parquet", part / "metrics.parquet")
+    (part / ".parts").mkdir()
+    (part / ".parts" / "garbage.parquet").write_bytes(b"not parquet")
+    (part / ".claims").mkdir()
+    (part / ".claims" / "0123456789abcdef").write_text(f"{io.HOST} {os.getpid()} 0\n")  # a live process's run
+    dead_pid = 2**22 + 12345  # above the default pid_max: no such process
+    (part / ".claims" / "fedcba9876543210").write_text(f"{io.HOST} {dead_pid} 0\n")  # a killed process's claim
     assert main([str(part)]) == 0
-    text = (part / "report.md").read_text(encoding="utf-8")
-    assert "garbage.parquet" in text and "not a readable dualarm batch file" in text
-    assert "claim noise.smc.s000004-000007.host.123" in text
+    text = (part / REPORT / "report.md").read_text(encoding="utf-8")
+    assert "garbage.parquet" in text and "unreadable" in text
+    assert f"run 0123456789abcdef is being run by pid {os.getpid()}" in text
+    assert "fedcba9876543210" not in text  # a dead claim is no running run
     assert f"— {len(SEEDS) * len(CONTROLLERS) * len(SCENARIOS)} run(s)" in text  # every complete run still counted

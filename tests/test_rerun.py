@@ -20,8 +20,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from dualarm import Config, ConfigError, simulate
+from dualarm.engine import name_parts, run_one
+from dualarm.engine import run_name as _run_name
 from dualarm.io import read_timeseries
-from dualarm.runner import run_name, run_one
 from dualarm.sinks import RerunConfig, make_sink
 from dualarm.sinks.rerun import FORCE_SCALE, RRD_NAME
 
@@ -83,7 +84,7 @@ def _name(props: list) -> str:
 
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory) -> tuple[Path, Config]:
-    """One short payload-step run on the square through the runner, saved to .rrd and Parquet."""
+    """One short payload-step run on the square through the engine, saved to .rrd and Parquet."""
     cfg = Config().replace(
         path=dict(name="square", kind="square"),
         disturbance=dict(name="payload_step", payload_step_weight=1.0, payload_step_time=0.5),
@@ -255,7 +256,7 @@ def test_every_rerun_option_composes(option):
     from hydra.core.global_hydra import GlobalHydra
 
     from dualarm.cli import CONF_DIR
-    from dualarm.schema import to_app_config
+    from dualarm.cli.schema import to_app_config
 
     GlobalHydra.instance().clear()
     try:
@@ -294,7 +295,7 @@ def test_live_stream_reaches_a_grpc_server_while_the_run_goes(tmp_path):
             RerunConfig(mode="connect", url=f"rerun+http://127.0.0.1:{port}/proxy", chunk_steps=250),
             tmp_path,
             "live-run",
-            run_name(cfg),
+            _run_name(name_parts(cfg)),
             cfg,
         )
         assert sink.warning is None

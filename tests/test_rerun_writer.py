@@ -21,8 +21,8 @@ import rerun_bindings
 from rerun.chunk import RrdReader
 
 from dualarm import Config, simulate
+from dualarm.engine import run_one
 from dualarm.io import read_timeseries
-from dualarm.runner import run_one
 from dualarm.sinks import RerunConfig, make_sink, writer
 from dualarm.sinks.rerun import RRD_NAME
 from dualarm.sinks.writer import ProcessSink
@@ -81,7 +81,7 @@ def test_the_runs_process_does_not_import_rerun(tmp_path):
         """
         import sys
         from dualarm import Config
-        from dualarm.runner import run_one
+        from dualarm.engine import run_one
         from dualarm.sinks import RerunConfig
         out = run_one(Config().replace(sim=dict(duration=0.3)), sys.argv[1], rerun=RerunConfig(mode="save"))
         print(out.status, out.run_dir, "rerun" in sys.modules, "rerun_bindings" in sys.modules)

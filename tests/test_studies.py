@@ -1,7 +1,8 @@
-"""Every named study runs end to end as a tiny multirun, through the ``dualarm-study`` console script.
+"""Every named study runs end to end, tiny, through the ``dualarm-study`` console script.
 
-Also: resume (a second invocation skips every complete run and rewrites nothing) and
-a failing run (the paper's noise drops the object) reported as failed, not hidden.
+Also: resume (a second invocation skips every complete run and rewrites nothing), a
+failing run (the paper's noise drops the object) reported as an expected failure, not
+hidden, and the Monte Carlo study through the same engine as every other study.
 """
 
 from __future__ import annotations
@@ -12,28 +13,29 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 import yaml
 
 from dualarm import io
-from dualarm.cli import EXPERIMENTS_DIR
+from dualarm.locations import EXPERIMENTS_DIR, METRICS
 
 BIN = Path(sys.executable).parent
 STUDIES = sorted(p.stem for p in EXPERIMENTS_DIR.glob("*.yaml"))
-ISSUE_STUDIES = ("chattering", "paper_table2", "robustness")  # run end to end; others are planned only
+ISSUE_STUDIES = ("chattering", "monte_carlo", "paper_table2", "robustness")  # run end to end; others are planned
 # 0.05 s = 50 control steps: every code path runs; PD under the paper's noise drops the
 # object after ~7 ms (MODEL §6: "within tens of milliseconds"), well inside it.
 TINY = "sim.duration=0.05"
 
 
-def study(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+def study(*args: str, cwd: Path, report: bool = False) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
-    cmd = [str(BIN / "dualarm-study"), *args, "--no-report"]
+    cmd = [str(BIN / "dualarm-study"), *args, *([] if report else ["--no-report"])]
     return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
 
 def expected_runs(name: str) -> int:
-    """Size of the study: the product of each block's comma lists, summed over blocks."""
+    """Size of the study: the product of each block's comma lists, summed over blocks (no range sweeps)."""
     sweeps = yaml.safe_load((EXPERIMENTS_DIR / f"{name}.yaml").read_text())["sweeps"]
     return sum(math.prod(len(tok.split("=", 1)[1].split(",")) for tok in block.split()) for block in sweeps.values())
 
@@ -61,15 +63,29 @@ def test_other_studies_compose_and_validate(tmp_path, name):
 
 @pytest.mark.parametrize("name", ["chattering", "robustness"])
 def test_study_runs_end_to_end(tmp_path, name):
-    jobs = ["--jobs", "2"] if name == "robustness" else []  # one study through the joblib launcher
+    jobs = ["--jobs", "2"] if name == "robustness" else []
     proc = study(name, "--out", str(tmp_path), TINY, *jobs, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     n = expected_runs(name)
     metrics, problems = io.read_metrics(tmp_path / name)
     assert problems == [] and len(metrics) == n
     assert metrics["run_dir"].nunique() == n  # every run in its own folder
-    assert f"{n} jobs in" in proc.stdout and f"{n} done" in proc.stdout
+    assert f"{n} runs in" in proc.stdout and f"{n} simulated" in proc.stdout
     assert set(metrics["status"]) == {"ok"}
+    assert set(metrics["scenario"]) == set(yaml.safe_load((EXPERIMENTS_DIR / f"{name}.yaml").read_text())["sweeps"])
+
+
+def test_monte_carlo_runs_on_the_engine_with_few_seeds(tmp_path):
+    """The Monte Carlo study is an ordinary study now: metrics only, one table, paired in the report."""
+    proc = study("monte_carlo", "--n-seeds", "3", "--jobs", "2", "--out", str(tmp_path), TINY, cwd=tmp_path,
+                 report=True)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = pq.read_table(tmp_path / "monte_carlo" / METRICS).to_pandas()
+    assert len(table) == 2 * 2 * 3 and set(table["scenario"]) == {"noise", "payload_step"}
+    assert set(table["run_dir"]) == {""}  # metrics only: no run folders
+    # Common random numbers: the SMC and the PD run of one seed are paired by the report.
+    text = (tmp_path / "monte_carlo" / "report" / "report.md").read_text()
+    assert "Monte Carlo" in text and "paired" in text
 
 
 def test_paper_table2_reports_the_dropped_object(paper_table2):
@@ -80,9 +96,10 @@ def test_paper_table2_reports_the_dropped_object(paper_table2):
     failed = metrics[metrics["status"] == "failed"]
     assert len(failed) >= 1 and set(failed["noise"]) == {"gaussian_paper"}
     assert all("dropped" in r for r in failed["reason"])
-    assert f"{len(failed)} failed" in proc.stdout
-    summary_failed = [ln for ln in proc.stdout.splitlines() if ln.startswith("  failed: ")]
-    assert len(summary_failed) == len(failed) and all("noise=gaussian_paper" in ln for ln in summary_failed)
+    # The study expects these failures: listed, counted, and the exit status stays 0.
+    assert f"{len(failed)} failed, {len(failed)} of them expected" in proc.stdout
+    listed = [ln for ln in proc.stdout.splitlines() if ln.startswith("failed (expected): ")]
+    assert len(listed) == len(failed) and all("noise=gaussian_paper" in ln for ln in listed)
     # A dropped run keeps its partial time series: fewer rows than the 51 of a full run.
     for run in failed["run_dir"]:
         assert len(io.read_timeseries(out / "paper_table2" / run)[0]) < 51
@@ -94,23 +111,15 @@ def test_paper_table2_resume_skips_and_rewrites_nothing(paper_table2):
     before = {p: p.stat().st_mtime_ns for p in files}
     proc = study("paper_table2", "--out", str(out), TINY, cwd=out)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "0 done (0 ok, 0 failed), 10 skipped" in proc.stdout
+    assert "0 simulated (0 ok, 0 failed), 10 skipped" in proc.stdout
     assert {p: p.stat().st_mtime_ns for p in sorted((out / "paper_table2").rglob("*.parquet"))} == before
 
 
-def test_monte_carlo_batched_dry_run_plans_its_blocks(tmp_path):
-    """``--batched --dry-run`` composes every (controller, scenario) and plans the blocks, writing nothing."""
-    data = yaml.safe_load((EXPERIMENTS_DIR / "monte_carlo.yaml").read_text())
-    n_seeds, block = 7, int(data["batch"]["block_size"])
-    cells = 2 * len(data["sweeps"])  # controller=smc,pd in every sweep
-    proc = study(
-        "monte_carlo", "--batched", "--dry-run", "--n-seeds", str(n_seeds), "--out", str(tmp_path), cwd=tmp_path
-    )
+def test_dry_run_plans_every_block_and_writes_nothing(tmp_path):
+    proc = study("monte_carlo", "--dry-run", "--n-seeds", "7", "--out", str(tmp_path), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    blocks = cells * math.ceil(n_seeds / block)
-    assert (
-        f"{cells * n_seeds} runs = {cells} (controller, scenario) x {n_seeds} seeds, in {blocks} blocks" in proc.stdout
-    )
+    assert "study monte_carlo: 28 runs in 2 blocks" in proc.stdout  # 2 blocks x 2 controllers x 7 seeds
+    assert "  noise: 14 runs: dualarm -m" in proc.stdout
     assert not (tmp_path / "monte_carlo").exists()
 
 

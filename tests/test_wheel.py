@@ -51,6 +51,9 @@ def installed(tmp_path_factory):
 def test_wheel_contains_the_config_groups(installed):
     wheel = installed[0]
     names = set(zipfile.ZipFile(wheel).namelist())
+    # The Hydra plugins: a portion of the hydra_plugins namespace package (no __init__.py of its own).
+    assert {"hydra_plugins/dualarm_launcher/launcher.py", "hydra_plugins/dualarm_launcher/sweeper.py"} <= names
+    assert "hydra_plugins/__init__.py" not in names
     shipped = {n.removeprefix("dualarm/conf/") for n in names if n.startswith("dualarm/conf/")}
     expected = {str(p.relative_to(ROOT / "conf")) for p in (ROOT / "conf").rglob("*.yaml")}
     assert expected and shipped == expected
@@ -82,6 +85,13 @@ def test_installed_console_script_cfg_and_one_run(installed):
     assert run.returncode == 0, run.stderr
     metrics, problems = io.read_metrics(outside / "res")
     assert problems == [] and metrics["path"].tolist() == ["square"] and metrics["status"].tolist() == ["ok"]
+    # A sweep goes through the installed launcher plugin (Hydra finds it in the wheel's hydra_plugins).
+    sweep = subprocess.run(
+        [str(script), "-m", "controller=smc,pd", "sim.duration=0.01", "rerun=off", f"out_root={outside / 'sw'}"],
+        env=env, cwd=outside, capture_output=True, text=True,
+    )  # fmt: skip
+    assert sweep.returncode == 0, sweep.stderr
+    assert "2 simulated (2 ok" in sweep.stdout and "runs to do on" in sweep.stdout
     bad = subprocess.run([str(script), "path=triangle"], env=env, cwd=outside, capture_output=True, text=True)
     assert bad.returncode != 0 and bad.stderr.strip().splitlines() == [
         "dualarm: error: path=triangle: no such option; available: circle, square"

@@ -313,8 +313,8 @@ class SimSettings:
             raise ConfigError("sim.substeps", f"must be an integer >= 1, got {self.substeps!r}")
         if self.dt > self.duration:
             raise ConfigError("sim.dt", f"must not exceed sim.duration ({self.duration} s); got {self.dt}")
-        if self.seed < 0:
-            raise ConfigError("sim.seed", f"must be >= 0, got {self.seed}")
+        if not 0 <= self.seed < 2**63:  # numpy's generator takes any, but the metrics table stores int64
+            raise ConfigError("sim.seed", f"must be >= 0 and below 2**63 (a 64-bit integer), got {self.seed}")
         _vec3(self, "initial_offset", "sim")
 
 

@@ -20,7 +20,7 @@ Every file carries, in its Arrow schema metadata, ``dualarm.version`` and, for a
 series, ``dualarm.config`` (the resolved configuration as JSON) and ``dualarm.run_id``.
 
 Writes are atomic: each file is written under a hidden temporary name in its folder
-(``.<name>.<host>.<pid>.<token>.tmp``) and renamed into place, with the permissions the
+(``.<name>~<pid>~<token>~<host>.tmp``) and renamed into place, with the permissions the
 process's umask gives (not the 0600 of a bare temporary file). A run's row is written
 only after its time series, so a row marks a complete run.
 """
@@ -88,8 +88,17 @@ _MODE = _file_mode()
 
 
 def temporary_name(path: Path) -> Path:
-    """A hidden temporary name beside ``path`` that names this host and process."""
-    return path.with_name(f".{path.name}.{HOST}.{os.getpid()}.{secrets.token_hex(3)}.tmp")
+    """A hidden temporary name beside ``path``, naming this process and host: ``.<name>~<pid>~<token>~<host>.tmp``."""
+    return path.with_name(f".{path.name}~{os.getpid()}~{secrets.token_hex(3)}~{HOST}.tmp")
+
+
+def temporary_owner(path: Path) -> tuple[str, int] | None:
+    """(host, pid) of a name made by :func:`temporary_name` (or a claim being made), else None."""
+    stem = path.name.removesuffix(".tmp")
+    parts = stem.rsplit("~", 3)
+    if len(parts) != 4 or not parts[1].isdigit():
+        return None
+    return parts[3], int(parts[1])
 
 
 @contextlib.contextmanager
@@ -142,10 +151,8 @@ def dead_temporaries(folder: str | Path) -> list[Path]:
     """Temporary files below ``folder`` left by processes of this host that are gone."""
     out = []
     for tmp in Path(folder).rglob(".*.tmp"):
-        parts = tmp.name.rsplit(".", 4)  # .<name>.<host>.<pid>.<token>.tmp
-        if len(parts) != 5 or not parts[2].isdigit():
-            continue
-        if parts[1] == HOST and not pid_alive(int(parts[2])):
+        who = temporary_owner(tmp)
+        if who is not None and who[0] == HOST and not pid_alive(who[1]):
             out.append(tmp)
     return out
 
@@ -374,7 +381,14 @@ def read_study(study_dir: str | Path) -> tuple[pa.Table, list[str]]:
             problems.append(f"skipped {path}: not a dualarm metrics table (no run_id column)")
             continue
         tables.append(t)
-    return _latest(_concat(tables)), problems
+    table = _latest(_concat(tables))
+    known = set(table.column("run_dir").to_pylist()) if "run_dir" in table.column_names else set()
+    for sub in sorted(study_dir.iterdir()) if study_dir.is_dir() else []:
+        if sub.is_dir() and not sub.name.startswith(".") and sub.name not in known and (sub / TIMESERIES).exists():
+            problems.append(
+                f"interrupted run {sub}: a time series but no row in the table (rerunning the sweep completes it)"
+            )
+    return table, problems
 
 
 @contextlib.contextmanager

@@ -26,6 +26,7 @@ Column scheme of the result (one row per control step, ``t`` in seconds):
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -193,11 +194,15 @@ def check_reachable(cfg: Config) -> None:
     """Raise :class:`~dualarm.KinematicsError` if the path leaves the workspace (no simulation).
 
     The reference that :func:`simulate` computes first, checked in chunks of
-    :data:`REACH_CHUNK` instants, so that a very long run is checked in bounded memory.
+    :data:`REACH_CHUNK` instants (bounded memory). After its lap the path rests where it
+    ended (the timing law holds), so the instants after the lap are checked by the last one.
     """
     n = n_steps(cfg)
-    for k0 in range(0, n, REACH_CHUNK):
-        reference(cfg, np.arange(k0, min(n, k0 + REACH_CHUNK)) * cfg.sim.dt)
+    lap = min(n, int(math.ceil(cfg.path.lap_time / cfg.sim.dt)) + 1)
+    for k0 in range(0, lap, REACH_CHUNK):
+        reference(cfg, np.arange(k0, min(lap, k0 + REACH_CHUNK)) * cfg.sim.dt)
+    if lap < n:
+        reference(cfg, np.array([(n - 1) * cfg.sim.dt]))
 
 
 def n_steps(cfg: Config) -> int:

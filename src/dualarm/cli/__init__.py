@@ -30,7 +30,7 @@ __all__ = ["CONF_DIR", "EXIT_BAD_INPUT", "EXPERIMENTS_DIR", "main", "report_main
 
 
 def check_writable(folders: Sequence[Path]) -> None:
-    """Refuse a results folder that cannot be written, before the first run.
+    """Refuse a results folder that cannot be written, before the first run (leaving no trace).
 
     Raises
     ------
@@ -41,9 +41,13 @@ def check_writable(folders: Sequence[Path]) -> None:
     import secrets
 
     for folder in folders:
+        made: list[Path] = []
         probe = folder / f".write-test-{secrets.token_hex(3)}"
         try:
-            folder.mkdir(parents=True, exist_ok=True)
+            for parent in [*reversed(folder.parents), folder]:
+                if not parent.exists():
+                    parent.mkdir()
+                    made.append(parent)
             probe.write_bytes(b"")
             probe.unlink()
         except OSError as exc:
@@ -51,6 +55,12 @@ def check_writable(folders: Sequence[Path]) -> None:
             if exc.errno in (errno.ENOTDIR, errno.EEXIST):
                 why = "a file is in the way (not a folder)"
             raise BadInput(f"out_root: cannot write to {folder} ({why})") from None
+        finally:
+            for path in reversed(made):  # the engine makes them when it writes
+                try:
+                    path.rmdir()
+                except OSError:
+                    pass
 
 
 def prepare_kernel(say=print) -> None:
@@ -154,6 +164,31 @@ def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], w
         prestart(workers)
 
 
+def recordings_rule(plan, overrides: Sequence[str], prog: str = "dualarm"):
+    """Above :data:`~dualarm.engine.plan.RERUN_SAVE_LIMIT` runs, save recordings only when asked for.
+
+    A sweep of more runs whose recordings come from the default (``rerun=save``) gets
+    ``rerun=off``, with one line saying so; ``rerun=save`` on the command line (or in the
+    study) keeps them.
+    """
+    from dataclasses import replace
+
+    from dualarm.cli.compose import override_key
+    from dualarm.engine.plan import RERUN_SAVE_LIMIT, Plan
+
+    explicit = any(override_key(o) in ("rerun", "rerun.mode") for o in overrides)
+    saving = [j for j in plan.jobs if j.rerun.mode == "save"]
+    if explicit or len(plan) <= RERUN_SAVE_LIMIT or not saving:
+        return plan
+    print(
+        f"{prog}: {len(plan)} runs: no Rerun recordings (more than {RERUN_SAVE_LIMIT} runs; pass rerun=save to "
+        "write one per run)",
+        flush=True,
+    )
+    jobs = [replace(j, rerun=replace(j.rerun, mode="off")) if j.rerun.mode == "save" else j for j in plan.jobs]
+    return Plan(jobs, notes=[*plan.notes, "rerun=off"])
+
+
 def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm", workers: int | None = None):
     """Expand, compose and validate every job of a command line; returns (plan, hydra overrides, estimate).
 
@@ -167,10 +202,10 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
     jobs = pl.expand(task, multirun)
     if multirun:
         maybe_prestart(len(jobs), task, hydra_ovs, workers)
-    plan = pl.plan(jobs, hydra_ovs)
+    plan = recordings_rule(pl.plan(jobs, hydra_ovs), task, prog)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
-    est = plan.check(app.limits)
     check_writable(plan.study_dirs)
+    est = plan.check(app.limits)
     remember_plan(hydra_ovs, jobs, plan)
     return plan, hydra_ovs, est
 
@@ -184,6 +219,8 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     ledger = Ledger.create(total=len(plan), root=study_dir / LOGS_DIR)
     write_names(ledger, plan)
     launcher = _launcher(hydra_ovs)
+    if launcher != "dualarm" and "rerun=off" in plan.notes:  # the jobs of other launchers compose their own
+        argv = [*argv, "rerun=off"]
     if launcher != "dualarm":
         print(f"{prog}: {len(plan)} runs through hydra/launcher={launcher} -> {study_dir}", flush=True)
         if launcher == "basic":

@@ -79,7 +79,6 @@ def app(cfg: DictConfig) -> Outcome:
     multirun = hc.mode == RunMode.MULTIRUN
     task = list(hc.overrides.task)
     hydra_ovs = list(hc.overrides.hydra)
-    ledger = Ledger.from_env()
     try:
         job = _job_of(cfg, task, hydra_ovs)
         from dualarm.engine.execute import complete_index, is_complete
@@ -96,15 +95,9 @@ def app(cfg: DictConfig) -> Outcome:
         if not multirun:
             fail(describe(exc))
         outcome = Outcome(" ".join(task), "", "invalid", describe(exc))
-    if ledger is not None and multirun:
-        ledger.record([outcome])
-        total = ledger.total
-        print(
-            f"[{len(ledger.outcomes())}/{total}] {outcome.name} {outcome.status} {outcome.seconds:.1f} s"
-            if total
-            else f"{outcome.name} {outcome.status}",
-            flush=True,
-        )
+    if multirun:  # the sweeper adds the outcome to the sweep's ledger, from the JobReturn
+        line = failure_line(outcome) if outcome.status in ("failed", "error", "invalid") else None
+        print(line or f"{outcome.name}: {outcome.status} {outcome.seconds:.1f} s", flush=True)
     elif outcome.status in ("failed", "error", "invalid"):
         print(failure_line(outcome), flush=True)
     if not multirun:

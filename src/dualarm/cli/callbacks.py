@@ -1,15 +1,14 @@
 """A Hydra callback that builds the report when a multirun (a study or a sweep) ends.
 
-Hydra stays at the edge: this is the only module of :mod:`dualarm.report` that imports
-it. Enable it in a study's config::
+Hydra stays at the edge: the report itself imports no Hydra. Enable it in a config::
 
     hydra:
       callbacks:
         report:
-          _target_: dualarm.report.callback.ReportCallback
+          _target_: dualarm.cli.callbacks.ReportCallback
 
 The report is built in the study's results folder, ``<out_root>/<study>`` of the job
-config (the runner writes the runs there; ``hydra.sweep.dir`` holds only Hydra's logs).
+config (the engine writes the runs there; ``hydra.sweep.dir`` holds only Hydra's logs).
 A config without ``out_root``/``study`` falls back to ``hydra.sweep.dir``. A report
 that cannot be built (e.g. every run was interrupted) is logged as a warning: it never
 turns a finished sweep into an error.

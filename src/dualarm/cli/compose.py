@@ -36,7 +36,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from dualarm.cli.errors import BadInput, describe, unknown_key
 from dualarm.cli.schema import GROUPS, SETTINGS, _writable, schema_node, to_app_config
 from dualarm.config import Config, ConfigError
-from dualarm.engine.plan import Job, Limits, Plan, name_parts, run_name
+from dualarm.engine.plan import Job, Limits, Plan, check_run, name_parts, run_name
 from dualarm.locations import CONF_DIR, CONFIG_NAME
 from dualarm.model.arm import KinematicsError
 
@@ -307,6 +307,7 @@ class Planner:
         """One validated job from its task overrides (see :meth:`resolve`)."""
         app, value_lines, runtime = self.resolve(overrides, hydra_overrides)
         config = app.config
+        check_run(config, app.limits)  # before the reference is computed: a huge run is refused at once
         if check:
             try:
                 self.check_reachable(config)
@@ -416,11 +417,12 @@ def _value_error(o: Override, exc: BaseException) -> str:
 def _check_hydra(cfg: DictConfig) -> None:
     """Checks of Hydra's own settings that Hydra leaves to the launcher."""
     launcher = cfg.hydra.get("launcher")
+    ours = launcher is not None and "dualarm_launcher" in str(launcher.get("_target_", ""))
     if launcher is not None and "n_jobs" in launcher:
         n = launcher.n_jobs
         if n is not None and (not isinstance(n, int) or n == 0 or n < -1):
             raise BadInput(f"hydra.launcher.n_jobs: must be >= 1 (or -1 for one per core), got {n}")
-    if launcher is not None and "backend" in launcher and launcher.backend not in ("local", "ray"):
+    if ours and launcher.backend not in ("local", "ray"):
         raise BadInput(f"hydra.launcher.backend: must be local or ray, got {launcher.backend!r}")
 
 
@@ -448,14 +450,20 @@ def planner(loader: Any = None) -> Planner:
     return _planner
 
 
+def _plan_key(hydra_overrides: Sequence[str], jobs: Sequence[Sequence[str]]) -> tuple:
+    # Hydra adds hydra.mode=MULTIRUN to the overrides of a multirun: it does not change a job.
+    hydra_key = tuple(o for o in hydra_overrides if not o.startswith("hydra.mode="))
+    return hydra_key, tuple(tuple(j) for j in jobs)
+
+
 def cached_plan(hydra_overrides: Sequence[str], jobs: Sequence[Sequence[str]]) -> Plan | None:
     """The plan made earlier in this process for exactly these overrides, if any."""
-    return _plans.get((tuple(hydra_overrides), tuple(tuple(j) for j in jobs)))
+    return _plans.get(_plan_key(hydra_overrides, jobs))
 
 
 def remember_plan(hydra_overrides: Sequence[str], jobs: Sequence[Sequence[str]], plan: Plan) -> None:
     """Keep a plan for the sweeper and the launcher of this process."""
-    _plans[(tuple(hydra_overrides), tuple(tuple(j) for j in jobs))] = plan
+    _plans[_plan_key(hydra_overrides, jobs)] = plan
 
 
 def compose(overrides: Sequence[str] = ()) -> Config:

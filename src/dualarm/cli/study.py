@@ -138,10 +138,15 @@ def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seed
         jobs += block_jobs
         scenarios += [block] * len(block_jobs)
         expected += [block in study.expect_failure] * len(block_jobs)
-    plan = pl.plan(jobs, hydra_ovs, scenarios=scenarios, expected=expected)
+    from dualarm.cli import recordings_rule
+
+    block_ovs = [o for ovs in study.blocks.values() for o in ovs]
+    plan = recordings_rule(
+        pl.plan(jobs, hydra_ovs, scenarios=scenarios, expected=expected), [*block_ovs, *common_task], PROG
+    )
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
-    plan.check(app.limits)
     check_writable(plan.study_dirs)
+    plan.check(app.limits)
     return plan, hydra_ovs, per_block
 
 

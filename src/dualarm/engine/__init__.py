@@ -95,4 +95,49 @@ def run_one(
     return execute(Plan([job]), 1, progress=False).outcomes[0]
 
 
-__all__ += ["run_one"]
+def run_configs(
+    configs,
+    study_dir,
+    *,
+    names=None,
+    scenarios=None,
+    timeseries: bool = True,
+    rerun=None,
+    workers: int | None = 1,
+    progress: bool = False,
+) -> SweepResult:
+    """Run a list of configurations into one study folder through the engine.
+
+    Parameters
+    ----------
+    configs : sequence of dualarm.Config
+    study_dir : path
+    names : sequence of str, optional
+        Folder names; from each run's choices (:func:`name_parts`) by default.
+    scenarios : sequence of str, optional
+        The study block of each run (the ``scenario`` column).
+    timeseries : bool
+    rerun : dualarm.sinks.RerunConfig, optional
+        Off by default.
+    workers : int, optional
+        Worker processes (1: this process; None: one per core).
+    progress : bool
+        Show the live progress line.
+    """
+    from pathlib import Path
+
+    from dualarm.io import config_hash
+    from dualarm.sinks import RerunConfig
+
+    configs = list(configs)
+    names = list(names) if names is not None else [run_name(name_parts(c), config_hash(c)) for c in configs]
+    scenarios = list(scenarios) if scenarios is not None else [""] * len(configs)
+    rerun = rerun or RerunConfig(mode="off")
+    jobs = [
+        Job(c, Path(study_dir), n, timeseries, rerun, scenario=s)
+        for c, n, s in zip(configs, names, scenarios, strict=True)
+    ]
+    return execute(Plan(jobs), workers, progress=progress)
+
+
+__all__ += ["run_configs", "run_one"]

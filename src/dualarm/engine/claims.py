@@ -1,12 +1,16 @@
 """Claims: a run being simulated by a live process is not simulated again by another.
 
-Before a worker simulates a run it creates ``<study>/.claims/<run_id>`` exclusively
-(``O_CREAT | O_EXCL``), holding its host and pid; it removes the claim once the run's
-row is written. Another process that finds the claim skips the run while the owner
-lives, and waits for it at the end of its sweep (:func:`wait`). A claim whose owner
-is gone (a process of this host that was killed) is taken over: it is renamed away
-first, which only one process can do, so two processes never both take it.
-Claims of other hosts cannot be checked and are honoured.
+Before a worker simulates a run it creates ``<study>/.claims/<run_id>``, holding its host
+and pid, by hard-linking a file it wrote first (``link`` fails if the name exists, on NFS
+too, so a claim never exists without its owner in it). Once the run's row is written (in
+a part of the study's table) the claim is marked ``done``; the sweep that merges the
+parts into ``metrics.parquet`` then removes the done claims of the runs it merged.
+
+Another process that finds a claim skips the run: a done one is complete; a live owner's
+run is waited for at the end of the sweep (:func:`wait`). A claim whose owner is gone (a
+process of this host that was killed) is taken over: it is renamed away first, which only
+one process can do, so two processes never both take it. Claims of other hosts cannot be
+checked and are honoured.
 """
 
 from __future__ import annotations
@@ -17,21 +21,22 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dualarm.io import HOST, pid_alive
+from dualarm.io import HOST, pid_alive, temporary_owner
 from dualarm.locations import CLAIMS_DIR
 
 
 @dataclass(frozen=True)
 class Owner:
-    """Who holds a claim."""
+    """Who holds a claim, and whether its run is done."""
 
     host: str
     pid: int
+    done: bool = False
 
     @property
     def alive(self) -> bool:
-        """True unless the owner is a process of this host that no longer exists."""
-        return self.host != HOST or pid_alive(self.pid)
+        """True unless the owner is a process of this host that no longer exists (a done claim stays valid)."""
+        return self.done or self.host != HOST or pid_alive(self.pid)
 
     def __str__(self) -> str:
         return f"pid {self.pid}" + ("" if self.host == HOST else f" on {self.host}")
@@ -44,36 +49,85 @@ def _path(study_dir: Path, run_id: str) -> Path:
 def owner(path: Path) -> Owner | None:
     """The owner named in a claim file, or None if it is gone or unreadable."""
     try:
-        host, pid = path.read_text().split()[:2]
-        return Owner(host, int(pid))
-    except (OSError, ValueError):
+        words = path.read_text().split()
+        done = words[0] == "done"
+        host, pid = words[1:3] if done else words[:2]
+        return Owner(host, int(pid), done)
+    except (OSError, ValueError, IndexError):
         return None
 
 
-def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None]:
-    """Claim a run. Returns ``(claim, None)``, or ``(None, owner)`` if a live process holds it."""
+#: A claim file that cannot be read for this long [s] is taken as abandoned.
+UNREADABLE_AFTER = 5.0
+
+
+def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None, bool]:
+    """Claim a run.
+
+    Returns
+    -------
+    claim : Path or None
+        The claim, or None if another process holds it (live) or has done the run.
+    owner : Owner or None
+        Who holds it, when this process did not get it (``owner.done``: the run is complete).
+    took_over : bool
+        The claim was a dead process's: its run may be complete but not merged yet.
+    """
     path = _path(study_dir, run_id)
     path.parent.mkdir(parents=True, exist_ok=True)
-    for _ in range(3):
-        try:
-            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
+    mine = path.with_name(f".{run_id}~{os.getpid()}~{secrets.token_hex(3)}~{HOST}")
+    mine.write_text(f"{HOST} {os.getpid()} {time.time():.3f}\n")
+    took_over = False
+    try:
+        for _ in range(3):
+            try:
+                os.link(mine, path)
+                return path, None, took_over
+            except FileExistsError:
+                pass
             who = owner(path)
-            if who is None:  # being written or removed right now
-                time.sleep(0.01)
+            if who is not None and who.alive:
+                return None, who, False
+            if who is None and not _stale(path):
+                time.sleep(0.05)  # being replaced right now
                 continue
-            if who.alive:
-                return None, who
-            try:  # a dead owner's claim: rename it away (only one taker succeeds), then retry
+            try:  # a dead owner's claim: rename it away (only one taker succeeds), then try again
                 os.rename(path, path.with_name(f".{run_id}.dead.{secrets.token_hex(3)}"))
+                took_over = True
             except FileNotFoundError:
                 pass
-            continue
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{HOST} {os.getpid()} {time.time():.3f}\n")
-        return path, None
-    who = owner(path)
-    return None, who or Owner(HOST, -1)
+        who = owner(path)
+        return None, who or Owner(HOST, -1), False
+    finally:
+        mine.unlink(missing_ok=True)
+
+
+def mark_done(path: Path | None) -> None:
+    """Mark a claim this process holds as done (its run's row is written)."""
+    if path is None:
+        return
+    tmp = path.with_name(f".{path.name}~{os.getpid()}~{secrets.token_hex(3)}~{HOST}")
+    tmp.write_text(f"done {HOST} {os.getpid()} {time.time():.3f}\n")
+    os.replace(tmp, path)
+
+
+def remove_done(study_dir: Path, run_ids: set[str]) -> None:
+    """Remove the done claims of runs that the study's table now holds."""
+    folder = Path(study_dir) / CLAIMS_DIR
+    if not folder.is_dir():
+        return
+    for path in folder.iterdir():
+        if path.name in run_ids:
+            who = owner(path)
+            if who is not None and who.done:
+                path.unlink(missing_ok=True)
+
+
+def _stale(path: Path) -> bool:
+    try:
+        return time.time() - path.stat().st_mtime > UNREADABLE_AFTER
+    except OSError:
+        return True
 
 
 def release(path: Path | None) -> None:
@@ -83,10 +137,22 @@ def release(path: Path | None) -> None:
 
 
 def live(study_dir: Path, run_id: str) -> Owner | None:
-    """The live owner of a run's claim, or None."""
+    """The live owner of a run's claim (still running it), or None."""
     path = _path(study_dir, run_id)
     who = owner(path) if path.exists() else None
-    return who if who is not None and who.alive else None
+    return who if who is not None and who.alive and not who.done else None
+
+
+def running(study_dir: Path) -> list[tuple[str, Owner]]:
+    """The runs of the study that live processes are simulating now: ``(run_id, owner)``."""
+    folder = Path(study_dir) / CLAIMS_DIR
+    out = []
+    for path in sorted(folder.iterdir()) if folder.is_dir() else []:
+        if not path.name.startswith("."):
+            who = owner(path)
+            if who is not None and who.alive and not who.done:
+                out.append((path.name, who))
+    return out
 
 
 def dead(study_dir: Path) -> list[Path]:
@@ -96,11 +162,13 @@ def dead(study_dir: Path) -> list[Path]:
         return []
     out = []
     for path in folder.iterdir():
-        if path.name.startswith("."):
-            out.append(path)
+        if path.name.startswith("."):  # taken over, or a claim being made by a process now gone
+            maker = temporary_owner(path)
+            if ".dead." in path.name or (maker is not None and maker[0] == HOST and not pid_alive(maker[1])):
+                out.append(path)
             continue
         who = owner(path)
-        if who is not None and who.host == HOST and not pid_alive(who.pid):
+        if (who is not None and who.host == HOST and not pid_alive(who.pid)) or (who is None and _stale(path)):
             out.append(path)
     return out
 

@@ -31,11 +31,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pyarrow.parquet as pq
+
 from dualarm import io
 from dualarm.engine import claims
 from dualarm.engine.plan import Job, Plan
 from dualarm.engine.progress import Outcome, Progress
-from dualarm.locations import RECORDING, TIMESERIES
+from dualarm.locations import METRICS, RECORDING, TIMESERIES
 from dualarm.sinks import recording_complete
 
 #: Longest unit [jobs], and the wall time a unit should take [s] (progress granularity).
@@ -385,6 +387,8 @@ def _retry_claimed(jobs: list[Job], results: dict, display: Progress) -> None:
                 again.append(i)
         if again:
             for i, outcome in zip(again, run_unit([jobs[i] for i in again]), strict=True):
+                if outcome.status == "claimed":  # still held: never reported as done
+                    outcome.status, outcome.reason = "not run", f"claimed, {outcome.reason}"
                 results[i] = outcome
 
 
@@ -397,6 +401,13 @@ def finish_study(study_dir: Path) -> None:
         io.consolidate(study_dir)
     except OSError:
         pass  # e.g. a full disk: the parts stay, and are read as they are
+    table = study_dir / METRICS
+    if table.is_file():
+        try:
+            ids = set(pq.read_table(table, columns=["run_id"]).column("run_id").to_pylist())
+        except Exception:
+            ids = set()
+        claims.remove_done(study_dir, ids)
     for path in [*io.dead_temporaries(study_dir), *claims.dead(study_dir)]:
         path.unlink(missing_ok=True)
     from dualarm.engine.ledger import remove_dead

@@ -49,7 +49,8 @@ class Limits:
 
     ``max_runs``: runs in one sweep. ``max_run_memory_gb``: memory of one run (its rows
     and work arrays); by default half the machine's memory. ``max_disk_gb``: disk the
-    sweep writes; by default the free space of the results folder less 1 GB.
+    sweep writes; by default the free space of the results folder less a margin (10 % of it,
+    at most 1 GB).
     """
 
     max_runs: int = 100_000
@@ -238,19 +239,8 @@ class Plan:
             raise ConfigError(
                 "limits.max_runs", f"{est.runs:,} runs exceed the limit of {limits.max_runs:,}; set limits.max_runs"
             )
-        total = _memory_total()
-        cap = limits.max_run_memory_gb * 1e9 if limits.max_run_memory_gb is not None else 0.5 * total
-        if est.run_memory > cap:
-            where = (
-                f"limits.max_run_memory_gb={limits.max_run_memory_gb:g}"
-                if limits.max_run_memory_gb is not None
-                else f"half of this machine's {total / 1e9:.0f} GB"
-            )
-            raise ConfigError(
-                "sim.duration",
-                f"a run of {est.steps:,} control steps needs about {est.run_memory / 1e9:.1f} GB of memory, more than "
-                f"{where}; shorten sim.duration, raise sim.dt, or set limits.max_run_memory_gb",
-            )
+        for job in {j.config.sim: j for j in self.jobs}.values():  # one check per distinct time grid
+            check_run(job.config, limits)
         for study_dir in self.study_dirs:
             free = _free_bytes(study_dir)
             need = sum(
@@ -258,12 +248,13 @@ class Plan:
                 for j in self.jobs
                 if j.study_dir == study_dir
             )
-            cap = limits.max_disk_gb * 1e9 if limits.max_disk_gb is not None else max(0.0, free - 1e9)
+            margin = min(1e9, 0.1 * free)  # what the rest of the machine keeps
+            cap = limits.max_disk_gb * 1e9 if limits.max_disk_gb is not None else max(0.0, free - margin)
             if need > cap:
                 where = (
                     f"limits.max_disk_gb={limits.max_disk_gb:g}"
                     if limits.max_disk_gb is not None
-                    else f"the {free / 1e9:.1f} GB free there less 1 GB"
+                    else f"the {free / 1e9:.2f} GB free there less {margin / 1e9:.2f} GB"
                 )
                 raise ConfigError(
                     "out_root",
@@ -271,6 +262,35 @@ class Plan:
                     "use timeseries=false rerun=off, another out_root, or set limits.max_disk_gb",
                 )
         return est
+
+
+def check_run(config: Config, limits: Limits | None = None) -> None:
+    """Refuse one run that needs more memory than the limit (before anything is computed for it).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``sim.duration``, the steps and the memory the run needs.
+    """
+    from dualarm.simulation import n_steps
+
+    limits = limits or Limits()
+    n = n_steps(config)
+    memory = n * (ROW_BYTES + WORK_BYTES_PER_STEP)
+    total = _memory_total()
+    cap = limits.max_run_memory_gb * 1e9 if limits.max_run_memory_gb is not None else 0.5 * total
+    if memory > cap:
+        where = (
+            f"limits.max_run_memory_gb={limits.max_run_memory_gb:g}"
+            if limits.max_run_memory_gb is not None
+            else f"half of this machine's {total / 1e9:.0f} GB"
+        )
+        raise ConfigError(
+            "sim.duration",
+            f"a run of {n:,} control steps (sim.duration={config.sim.duration:g} s at sim.dt={config.sim.dt:g} s) "
+            f"needs about {memory / 1e9:.1f} GB of memory, more than {where}; shorten sim.duration, raise sim.dt, "
+            "or set limits.max_run_memory_gb",
+        )
 
 
 def _steps(job: Job) -> int:

@@ -77,14 +77,19 @@ class Progress:
     total : int
         Jobs planned.
     stream : file, optional
-        Where to write (standard error by default).
+        Where the live line goes (standard error by default).
+    out : file, optional
+        Where the lines of failed runs go (standard output by default).
     enabled : bool
-        False for silence (failed runs are still not printed).
+        False for silence (failed runs are not printed either).
     """
 
-    def __init__(self, total: int, stream: TextIO | None = None, enabled: bool = True) -> None:
+    def __init__(
+        self, total: int, stream: TextIO | None = None, enabled: bool = True, out: TextIO | None = None
+    ) -> None:
         self.total = total
         self.stream = stream or sys.stderr
+        self.out = out or sys.stdout
         self.enabled = enabled
         self.tty = enabled and hasattr(self.stream, "isatty") and self.stream.isatty()
         self.done = 0
@@ -131,7 +136,8 @@ class Progress:
                 self.simulated += o.done
                 if o.status in ("failed", "error", "invalid"):
                     self.failed += o.status != "failed" or not o.expected
-                    self._say(failure_line(o))
+                    if self.enabled:
+                        self._say(failure_line(o))
             self._draw()
 
     def wait(self, n: int) -> None:
@@ -143,8 +149,9 @@ class Progress:
     def _say(self, text: str) -> None:
         if self.tty and self._shown:
             self.stream.write("\r\x1b[2K")
-        self.stream.write(text + "\n")
-        self.stream.flush()
+            self.stream.flush()
+        self.out.write(text + "\n")
+        self.out.flush()
         self._last = -math.inf if self.tty else self._last
 
     def close(self) -> None:

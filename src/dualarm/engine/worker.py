@@ -111,10 +111,60 @@ def run_job(job: Job) -> tuple[Outcome, dict | None]:
     return outcome, row
 
 
+class Completed:
+    """The runs a study folder holds complete, kept up to date cheaply while a unit runs.
+
+    Another process may complete a run, and merge it into the table, after this sweep
+    read the study. Before running a job whose claim it got, a worker asks here: the table
+    is read again only when it was replaced (its inode, size or time changed), and the parts
+    only after taking over a dead process's claim (whose row may sit in a part).
+    """
+
+    COLUMNS = ("run_id", "run_dir", "status", "timeseries", "recording", "rows")
+
+    def __init__(self, study_dir: Path) -> None:
+        self.study_dir = Path(study_dir)
+        self.rows: dict[str, dict] = {}
+        self._table: tuple[int, int, int] | None = None
+        self._seen: set[str] = set()
+
+    def _read(self, path: Path) -> None:
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(path, columns=[c for c in self.COLUMNS if c in pq.read_schema(path).names])
+        except Exception:  # being replaced, or damaged: read_study reports it
+            return
+        for row in table.to_pylist():
+            self.rows[row["run_id"]] = row
+
+    def row(self, run_id: str, parts: bool = False) -> dict | None:
+        from dualarm.locations import METRICS, PARTS_DIR
+
+        table = self.study_dir / METRICS
+        try:
+            st = table.stat()
+            sig = (st.st_ino, st.st_size, st.st_mtime_ns)
+        except OSError:
+            sig = None
+        if sig != self._table:
+            self._table = sig
+            if sig is not None:
+                self._read(table)
+        if parts:
+            folder = self.study_dir / PARTS_DIR
+            for path in sorted(folder.glob("*.parquet")) if folder.is_dir() else []:
+                if path.name not in self._seen:
+                    self._seen.add(path.name)
+                    self._read(path)
+        return self.rows.get(run_id)
+
+
 def run_unit(jobs: Sequence[Job], report: Callable[[list[Outcome]], None] | None = None) -> list[Outcome]:
     """Run a unit of jobs in this process and write them; returns one outcome per job.
 
-    Each job is claimed first (one that a live process holds is ``claimed``, not run).
+    Each job is claimed first (one that a live process holds is ``claimed``, not run; one
+    that another process completed since this sweep read the study is ``skipped``).
     The rows of the unit go into one part file per study when the unit is done, and only
     then are the claims released: a unit killed midway leaves no row, and its runs are
     run again by the next sweep. After a full disk the rest of the unit is ``not run``.
@@ -125,51 +175,66 @@ def run_unit(jobs: Sequence[Job], report: Callable[[list[Outcome]], None] | None
     report : callable, optional
         Called with the outcomes of each finished job (for live progress).
     """
+    from dualarm.engine.execute import is_complete
+
     outcomes: list[Outcome] = []
+    completed: dict[Path, Completed] = {}
     rows: dict[Path, list[dict]] = {}
-    held: list[Path] = []
+    held: dict[Path, list[Path]] = {}
     stopped = ""
     say = report or (lambda _: None)
+
+    def out(job: Job, status: str, reason: str, run_dir: str = "", seconds: float = 0.0) -> Outcome:
+        o = Outcome(job.name, run_dir, status, reason, seconds, job.expect_failure, str(job.study_dir))
+        outcomes.append(o)
+        say([o])
+        return o
+
     try:
         for job in jobs:
             if stopped:
-                o = Outcome(job.name, "", "not run", stopped, 0.0, job.expect_failure, str(job.study_dir))
-                outcomes.append(o)
-                say([o])
+                out(job, "not run", stopped)
                 continue
-            claim, owner = claims.acquire(job.study_dir, job.run_id)
+            claim, owner, took_over = claims.acquire(job.study_dir, job.run_id)
             if claim is None:
-                o = Outcome(
-                    job.name, "", "claimed", f"being run by {owner}", 0.0, job.expect_failure, str(job.study_dir)
-                )
-                outcomes.append(o)
-                say([o])
+                if owner is not None and owner.done and not job.force:
+                    out(job, "skipped", f"completed by {owner}", str(job.run_dir))
+                else:
+                    out(job, "claimed", f"being run by {owner}")
+                continue
+            done = completed.setdefault(job.study_dir, Completed(job.study_dir))
+            if not job.force and is_complete(job, done.row(job.run_id, parts=took_over)):
+                claims.release(claim)
+                out(job, "skipped", "completed by another process", str(job.run_dir))
                 continue
             try:
                 outcome, row = run_job(job)
             except DiskFull as exc:
                 claims.release(claim)
                 stopped = "the disk is full"
-                outcome, row = Outcome(job.name, "", "error", str(exc), 0.0, False, str(job.study_dir)), None
+                out(job, "error", str(exc))
+                continue
             except Exception as exc:  # a bug: reported with its traceback, the sweep goes on
                 claims.release(claim)
                 traceback.print_exc(file=sys.stderr)
-                msg = f"{type(exc).__name__}: {exc}"
-                outcome, row = Outcome(job.name, "", "error", msg, 0.0, False, str(job.study_dir)), None
-            if row is not None:
-                rows.setdefault(job.study_dir, []).append(row)
-                held.append(claim)
+                out(job, "error", f"{type(exc).__name__}: {exc}")
+                continue
+            rows.setdefault(job.study_dir, []).append(row)
+            held.setdefault(job.study_dir, []).append(claim)
             outcomes.append(outcome)
             say([outcome])
         for study_dir, study_rows in rows.items():
             try:
                 io.write_part(study_dir, study_rows)
-            except OSError as exc:  # a full disk at the very end: the unit's runs are not recorded
-                names = {r["run_dir"] or r["run_id"] for r in study_rows}
+            except OSError as exc:  # e.g. the disk filled at the very end: these runs are not recorded
                 for o in outcomes:
-                    if o.study_dir == str(study_dir) and o.done and (Path(o.run_dir).name in names or not o.run_dir):
+                    if o.study_dir == str(study_dir) and o.done:
                         o.status, o.reason = "error", f"its row could not be written ({exc.strerror or exc})"
+                continue
+            for claim in held.pop(study_dir):  # the rows are written: the runs are done
+                claims.mark_done(claim)
     finally:
-        for claim in held:
-            claims.release(claim)
+        for study_claims in held.values():  # rows not written: the runs are free again
+            for claim in study_claims:
+                claims.release(claim)
     return outcomes

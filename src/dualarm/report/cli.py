@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR] [--merge]``: 0 on success, 2 on an unusable folder."""
+    """``dualarm-report RESULTS_DIR [MORE_DIRS ...] [--out OUT_DIR] [--merge]``: 0 ok, 2 an unusable folder."""
     parser = argparse.ArgumentParser(
         prog="dualarm-report",
         description="Build the report of a study folder (Table 2 beside the paper, metrics, figures) as "

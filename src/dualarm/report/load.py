@@ -202,6 +202,11 @@ def load(root: str | Path | Sequence[str | Path], merge: bool = False) -> Result
     except ResultsError as exc:
         raise ReportError(str(exc)) from None
     problems = list(dict.fromkeys(metrics.attrs.get("problems", [])))
+    from dualarm.engine.claims import running
+
+    for r in roots:
+        for d in study_dirs(r):
+            problems += [f"run {run_id} is being run by {who} (not in this report yet)" for run_id, who in running(d)]
     duplicates = int(metrics.attrs.get("duplicates", 0))
     where = " or ".join(str(r) for r in roots)
     if metrics.empty:

@@ -20,7 +20,7 @@ from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, open_dict, read_write
 
-from hydra_plugins.dualarm_launcher import config  # noqa: F401  (stores the configs)
+from hydra_plugins.dualarm_launcher import config as _stored  # noqa: F401  (stores the configs)
 
 
 class DualarmLauncher(Launcher):
@@ -42,7 +42,7 @@ class DualarmLauncher(Launcher):
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
         from dualarm.cli.compose import cached_plan, planner, remember_plan
-        from dualarm.engine import Ledger, Progress, RayPool, execute
+        from dualarm.engine import Progress, RayPool, execute
 
         assert self.config is not None and self.hydra_context is not None
         hydra_ovs = list(self.config.hydra.overrides.hydra)
@@ -62,9 +62,6 @@ class DualarmLauncher(Launcher):
             print(f"dualarm: {todo} runs to do{skip} on {on}, about {_duration(left)} -> {where}", flush=True)
 
         result = execute(plan, workers, pool=pool, progress=Progress(len(plan)), on_start=start)
-        ledger = Ledger.from_env()
-        if ledger is not None:
-            ledger.record(result.outcomes)
         callbacks = self.hydra_context.callbacks
         per_job = bool(getattr(callbacks, "callbacks", None))
         returns = []

@@ -5,20 +5,36 @@ Hydra's :class:`BasicSweeper` checks a batch by composing every job
 the check is dualarm's planner (:mod:`dualarm.cli.compose`): each combination of choices
 is composed once, and the plan is kept for the launcher. When the ``dualarm`` command
 already planned the same sweep before starting Hydra, nothing is composed again.
+
+Whatever the launcher (dualarm's, basic, joblib, Ray, submitit), the jobs' outcomes come
+back here as Hydra ``JobReturn`` values, in the process that launched the sweep; the
+sweeper adds them to the sweep's ledger (:class:`dualarm.engine.Ledger`) for its summary
+and exit status, so no job has to reach the ledger from another machine.
 """
 
 from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
-from hydra_plugins.dualarm_launcher import config  # noqa: F401  (stores the configs)
+from hydra_plugins.dualarm_launcher import config as _stored  # noqa: F401  (stores the configs)
 
 
 class DualarmSweeper(BasicSweeper):
     """:class:`BasicSweeper` whose batch check is dualarm's plan (see the module docstring)."""
+
+    def sweep(self, arguments: list[str]) -> Any:
+        from dualarm.engine import Ledger, Outcome
+
+        returns = super().sweep(arguments)
+        ledger = Ledger.from_env()
+        if ledger is not None:
+            outcomes = [r.return_value for batch in returns for r in batch]
+            ledger.record([o for o in outcomes if isinstance(o, Outcome)])
+        return returns
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         from dualarm.cli.compose import cached_plan, planner, remember_plan

@@ -1,0 +1,137 @@
+"""The planner's fast composition (:mod:`dualarm.cli.compose`) is exactly Hydra's.
+
+The planner composes each combination of choices once and merges value overrides into
+the typed group nodes itself; every job must still get the configuration Hydra composes
+for it from scratch (the config hash, the run folder and resume all depend on it).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from dualarm.cli.compose import Planner
+from dualarm.cli.compose import compose as compose_config
+from dualarm.cli.errors import BadInput
+from dualarm.cli.schema import to_app_config
+from dualarm.config import ConfigError
+from dualarm.locations import CONF_DIR
+
+OPTIONS = sorted(
+    (group.name, opt.stem)
+    for group in CONF_DIR.iterdir()
+    if group.is_dir()
+    for opt in group.glob("*.yaml")
+    if (group.name, opt.stem) != ("object", "paper_literal")  # refused by design (test_config_groups)
+)
+
+
+@pytest.fixture(scope="module")
+def hydra_compose():
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        yield lambda overrides: to_app_config(compose("config", overrides=list(overrides)))
+    GlobalHydra.instance().clear()
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return Planner()
+
+
+@pytest.mark.parametrize(("group", "option"), OPTIONS)
+def test_every_option_matches_hydra(planner, hydra_compose, group, option):
+    overrides = [f"{group}={option}"]
+    app, values, _ = planner.resolve(overrides)
+    assert app == hydra_compose(overrides) and values == []
+
+
+VALUES = [
+    ["controller.eps=0.01"],
+    ["controller=pd", "controller.kp=[1000,1000,200]"],  # ints in a list of floats: converted like Hydra
+    ["sim.seed=12", "sim.duration=2"],  # an int for a float field
+    ["path=square", "path.corner_radius=0.05", "payload.mass=2"],
+    ["noise=encoder", "noise.cutoff_hz=25"],
+    ["uncertainty=model_error", "uncertainty.friction=[0.1,0,0]"],
+    ["rerun=off", "study=x", "out_root=/tmp/y", "timeseries=false", "force=true"],
+    ["controller=smc_sat", "controller.name=custom"],
+    ["++payload.mass=3"],
+    ["limits.max_runs=7", "rerun.chunk_steps=50"],
+]
+
+
+@pytest.mark.parametrize("overrides", VALUES, ids=[" ".join(v) for v in VALUES])
+def test_value_overrides_match_hydra(planner, hydra_compose, overrides):
+    app, values, _ = planner.resolve(overrides)
+    assert app == hydra_compose(overrides)
+    simulation_values = [o.lstrip("+") for o in overrides if "." in o.split("=")[0] and o.split("=")[0].lstrip("+")
+                         .split(".")[0] not in ("rerun", "limits")]  # fmt: skip
+    assert values == sorted(simulation_values)
+
+
+def test_combinations_match_hydra(planner, hydra_compose):
+    """Options of several groups together, with values on top (the cache is per option, the merge per job)."""
+    for path, ctrl, noise, dist in itertools.product(
+        ("circle", "square"), ("smc", "pd", "smc_tanh"), ("none", "gaussian_paper"), ("none", "force_pulse")
+    ):
+        ovs = [f"path={path}", f"controller={ctrl}", f"noise={noise}", f"disturbance={dist}", "sim.seed=3"]
+        assert planner.resolve(ovs)[0] == hydra_compose(ovs), ovs
+
+
+def test_the_python_api_composes_like_the_command_line(hydra_compose):
+    cfg = compose_config(["path=square", "controller=pd", "noise=encoder"])
+    assert cfg == hydra_compose(["path=square", "controller=pd", "noise=encoder"]).config
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["path=triangle"], "path=triangle: no such option; available: circle, square"),
+        (["payload.mas=2"], "payload.mas: unknown key 'mas'; known keys of payload: name, mass"),
+        (["+payload.extra=1"], "payload.extra: unknown key 'extra'; known keys of payload: name, mass"),
+        (["+foo=bar"], "foo: unknown key 'foo'; known keys: arm, object"),
+        (["++foo=1"], "foo: unknown key 'foo'"),
+        (["+bogus_group=x"], "bogus_group: unknown key 'bogus_group'"),
+        (["+payload.mass=2"], "+payload.mass=2: payload.mass exists; drop the '+'"),
+        (["~payload.mass"], "deleting a key is not supported"),
+        (["sim.seed=1180591620717411303424"], "sim.seed: must be >= 0 and below 2**63"),
+        (["sim.substeps=two"], "sim.substeps"),
+        (["hydra/launcher=nope"], "hydra/launcher=nope: no such option; available: basic, dualarm"),
+        (["hydra.foo=1"], "hydra.foo: unknown key 'foo'"),
+        (["hydra.launcher.n_jobs=0"], "hydra.launcher.n_jobs: must be >= 1 (or -1 for one per core), got 0"),
+        (["hydra.launcher.n_jobs=abc"], "hydra.launcher.n_jobs"),
+        (["path.name=é"], "path.name"),
+    ],
+)
+def test_bad_overrides_name_the_key(planner, overrides, message):
+    from dualarm.cli.compose import split_hydra
+
+    hydra_ovs, task = split_hydra(overrides)
+    with pytest.raises((BadInput, ConfigError)) as info:
+        planner.job(task, hydra_ovs)
+    assert message in str(info.value), str(info.value)
+
+
+def test_a_value_that_takes_the_path_out_of_reach_is_named(planner):
+    """Issue 13 item 11: payload.mass=1000 once reported only 'path: out of reach'."""
+    with pytest.raises(BadInput) as info:
+        planner.job(["payload.mass=1000"])
+    assert str(info.value).startswith("payload.mass=1000: with this value the path goes out of reach")
+
+
+def test_glob_sweeps_every_option(planner):
+    jobs = planner.expand(["controller=glob(*)"], multirun=True)
+    assert sorted(j[0] for j in jobs) == sorted(
+        f"controller={o.stem}" for o in (CONF_DIR / "controller").glob("*.yaml")
+    )
+
+
+def test_too_many_runs_are_refused_before_they_are_listed(planner):
+    with pytest.raises(
+        BadInput, match=r"limits.max_runs: the sweep has 1,000,000 runs, more than the limit of 100,000"
+    ):
+        planner.expand(["sim.seed=range(0,1000000)"], multirun=True)
+    assert len(planner.expand(["sim.seed=range(0,20)", "limits.max_runs=20"], multirun=True)) == 20
