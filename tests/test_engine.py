@@ -164,9 +164,14 @@ def test_the_table_reads_as_one_table_without_dualarm(mixed):
     assert polars["run_id"].to_list() == arrow["run_id"].tolist()
     assert polars["ise23"].to_list() == arrow["ise23"].tolist()
     assert pads.dataset(path).count_rows() == 24
-    # Every time series is reached from the table by its folder.
+    # Every time series is reached from the table by its folder, and reads without dualarm too.
     for d in polars["run_dir"].to_list():
         assert (study / d / TIMESERIES).is_file()
+    first = study / polars["run_dir"][0] / TIMESERIES
+    ts = pq.read_table(first).to_pandas()
+    assert pl_.read_parquet(first)["q11"].to_list() == ts["q11"].tolist()
+    (n_rows,) = con.execute(f"SELECT count(*) FROM read_parquet('{first}')").fetchone()
+    assert n_rows == len(ts) == 201
 
 
 def _sweep(out: Path, *extra: str, n: int = 6) -> subprocess.CompletedProcess:
@@ -207,11 +212,13 @@ def test_a_metrics_only_run_is_completed_by_a_later_default_run(tmp_path):
     assert run_configs([cfg], tmp_path, names=["r"], timeseries=False).outcomes[0].status == "skipped"
 
 
-def _study_state(study: Path, n: int) -> list[dict]:
+def _study_state(study: Path, killed: bool = False) -> list[dict]:
+    """The study's rows; after a kill, folders of interrupted runs (no row yet) are expected."""
     table, problems = io.read_study(study)
+    if killed:
+        problems = [p for p in problems if not p.startswith("interrupted run ")]
     assert problems == []
-    rows = table.to_pylist()
-    return rows
+    return table.to_pylist()
 
 
 @pytest.mark.slow
@@ -230,11 +237,11 @@ def test_sigkill_at_random_moments_then_rerun_gives_every_run_once(tmp_path):
         proc.wait()
         # Whatever the moment: every row in the study is of a complete run with a whole time series.
         if study.exists():
-            for row in _study_state(study, n):
+            for row in _study_state(study, killed=True):
                 assert io.timeseries_rows(study / row["run_dir"] / TIMESERIES) == row["rows"] == 501
     done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
-    rows = _study_state(study, n)
+    rows = _study_state(study)
     assert len(rows) == n and len({r["run_id"] for r in rows}) == n, done.stdout[-3000:]
     assert sorted(r["seed"] for r in rows) == list(range(n)) and all(r["status"] == "ok" for r in rows)
     for r in rows:

@@ -120,11 +120,20 @@ def atomic_file(path: str | Path) -> Iterator[Path]:
         raise
 
 
+#: Parquet settings of a time series: 96 float64 columns of smooth signals. Byte-stream-split
+#: encoding with LZ4 makes the file 20 % smaller and the write 20 % faster than the default
+#: (dictionary encoding and snappy); no column statistics (a time series is always read whole).
+#: Measured on the default run: 2.7 MB in 10.7 ms against 3.4 MB in 13.2 ms. pyarrow, DuckDB
+#: and polars read it.
+TIMESERIES_WRITE = dict(use_dictionary=False, compression="lz4", use_byte_stream_split=True, write_statistics=False)
+
+
 def write_table_atomic(
     table: pa.Table | Any,
     path: str | Path,
     metadata: Mapping[bytes, bytes] | None = None,
     use_dictionary: bool = True,
+    **options: Any,
 ) -> None:
     """Write a table to Parquet at ``path`` atomically, with schema metadata.
 
@@ -136,15 +145,16 @@ def write_table_atomic(
     metadata : mapping of bytes to bytes, optional
         Added to the Arrow schema metadata.
     use_dictionary : bool
-        Parquet dictionary encoding. Off for float time series: it saves nothing on
-        them and costs two thirds of the write time.
+        Parquet dictionary encoding.
+    **options
+        More options of :func:`pyarrow.parquet.write_table` (see :data:`TIMESERIES_WRITE`).
     """
     if not isinstance(table, pa.Table):
         table = pa.Table.from_pandas(table, preserve_index=False)
     if metadata:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **metadata})
     with atomic_file(path) as tmp:
-        pq.write_table(table, tmp, use_dictionary=use_dictionary)
+        pq.write_table(table, tmp, **{"use_dictionary": use_dictionary, **options})
 
 
 def dead_temporaries(folder: str | Path) -> list[Path]:
@@ -166,6 +176,18 @@ def pid_alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+def read_parquet(path: str | Path, columns: Sequence[str] | None = None) -> pa.Table:
+    """One Parquet file as an Arrow table (``ParquetFile``: it avoids ``pyarrow.dataset``, 0.3 s to import).
+
+    Columns asked for that the file does not have are left out.
+    """
+    with pq.ParquetFile(path) as f:
+        if columns is not None:
+            names = set(f.schema_arrow.names)
+            columns = [c for c in columns if c in names]
+        return f.read(columns=columns)
 
 
 # --------------------------------------------------------------------------- time series
@@ -199,7 +221,7 @@ def write_timeseries(
     """Write ``<run_dir>/timeseries.parquet`` atomically; returns its path."""
     path = Path(run_dir) / TIMESERIES
     meta = metadata(result.config, run_id, extra_meta)
-    write_table_atomic(timeseries_table(result), path, meta, use_dictionary=False)
+    write_table_atomic(timeseries_table(result), path, meta, **TIMESERIES_WRITE)
     return path
 
 
@@ -233,7 +255,7 @@ def read_timeseries(path: str | Path) -> tuple[Any, dict[str, Any]]:
     if path.is_dir():
         path = path / TIMESERIES
     meta = read_meta(path)
-    return pq.read_table(path).to_pandas(), meta
+    return read_parquet(path).to_pandas(), meta
 
 
 def timeseries_rows(path: str | Path) -> int | None:
@@ -336,7 +358,8 @@ def _latest(table: pa.Table) -> pa.Table:
     """
     if table.num_rows == 0 or "finished" not in table.column_names:
         return table
-    order = np.argsort(np.asarray(table.column("finished").to_numpy(zero_copy_only=False), dtype=float), kind="stable")
+    finished = np.array([np.nan if v is None else v for v in table.column("finished").to_pylist()], dtype=float)
+    order = np.argsort(finished, kind="stable")
     ids = table.column("run_id").to_pylist()
     dirs = table.column("run_dir").to_pylist() if "run_dir" in table.column_names else [""] * len(ids)
     seen_id: set[str] = set()
@@ -373,7 +396,7 @@ def read_study(study_dir: str | Path) -> tuple[pa.Table, list[str]]:
         if not path.is_file():
             continue
         try:
-            t = pq.read_table(path)
+            t = read_parquet(path)
         except Exception as exc:  # truncated or foreign
             problems.append(f"skipped {path}: unreadable ({str(exc).splitlines()[0]})")
             continue
@@ -419,12 +442,12 @@ def consolidate(study_dir: str | Path) -> int:
         main = study_dir / METRICS
         if main.is_file():
             try:
-                tables.append(pq.read_table(main))
+                tables.append(read_parquet(main))
             except Exception:
                 return 0  # never replace a table we cannot read; read_study reports it
         for path in parts:
             try:
-                tables.append(pq.read_table(path))
+                tables.append(read_parquet(path))
                 used.append(path)
             except Exception:
                 continue

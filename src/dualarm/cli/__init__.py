@@ -144,12 +144,12 @@ def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], w
     """Start the engine's workers now if the sweep will use them (they load the kernel meanwhile).
 
     Decided from the number of jobs and the run length of the command line (the engine
-    runs a sweep of less than :data:`~dualarm.engine.execute.IN_PROCESS_SECONDS` of work
+    runs a sweep of less than :data:`~dualarm.engine.execution.IN_PROCESS_SECONDS` of work
     in its own process); only for the engine's own local workers.
     """
     from dualarm.cli.compose import override_key
     from dualarm.config import SimSettings
-    from dualarm.engine.execute import IN_PROCESS_SECONDS, prestart
+    from dualarm.engine.execution import IN_PROCESS_SECONDS, prestart
     from dualarm.engine.plan import SECONDS_PER_RUN, SECONDS_PER_STEP
 
     if _launcher(hydra_ovs) != "dualarm" or any(o == "hydra.launcher.backend=ray" for o in hydra_ovs):
@@ -189,6 +189,20 @@ def recordings_rule(plan, overrides: Sequence[str], prog: str = "dualarm"):
     return Plan(jobs, notes=[*plan.notes, "rerun=off"])
 
 
+def check_serve(plan) -> None:
+    """``rerun=serve`` on a port that is already in use: refused in one line, before any run."""
+    from dualarm.sinks import parse_url, port_in_use
+
+    for url in dict.fromkeys(j.rerun.url for j in plan.jobs if j.rerun.mode == "serve"):
+        port = parse_url(url)[1]
+        busy = port_in_use(port)
+        if busy is not None:
+            raise BadInput(
+                f"rerun.url: cannot serve on 127.0.0.1:{port} ({busy}); serve on another port, e.g. "
+                f"rerun.url=rerun+http://127.0.0.1:{port + 1}/proxy"
+            )
+
+
 def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm", workers: int | None = None):
     """Expand, compose and validate every job of a command line; returns (plan, hydra overrides, estimate).
 
@@ -205,6 +219,7 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
     plan = recordings_rule(pl.plan(jobs, hydra_ovs), task, prog)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
     check_writable(plan.study_dirs)
+    check_serve(plan)
     est = plan.check(app.limits)
     remember_plan(hydra_ovs, jobs, plan)
     return plan, hydra_ovs, est

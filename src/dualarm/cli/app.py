@@ -71,7 +71,7 @@ def _groups() -> tuple[str, ...]:
 @hydra.main(config_path=str(CONF_DIR), config_name=CONFIG_NAME, version_base="1.3")
 def app(cfg: DictConfig) -> Outcome:
     """One job: build it, run it (or skip it) through the engine, report it. Never raises in a sweep."""
-    from dualarm.engine.execute import finish_study
+    from dualarm.engine.execution import finish_study
     from dualarm.engine.progress import failure_line
     from dualarm.engine.worker import run_unit
 
@@ -81,7 +81,7 @@ def app(cfg: DictConfig) -> Outcome:
     hydra_ovs = list(hc.overrides.hydra)
     try:
         job = _job_of(cfg, task, hydra_ovs)
-        from dualarm.engine.execute import complete_index, is_complete
+        from dualarm.engine.execution import complete_index, is_complete
 
         if not job.force and is_complete(job, complete_index(job.study_dir).get(job.run_id)):
             outcome = Outcome(

@@ -11,7 +11,7 @@ A study file holds::
 
 Every block is expanded like ``dualarm -m`` expands its overrides, the command line's
 overrides appended to each; the jobs of all blocks form one plan, which runs through the
-engine on every core (:func:`dualarm.engine.execute`), then the report is built. A run
+engine on every core (:func:`dualarm.engine.execution`), then the report is built. A run
 of a block listed in ``expect_failure`` that fails (the paper's noise drops the object)
 is reported as an expected failure: it does not make the exit status non-zero. With
 ``hydra/launcher=<other>`` the blocks run as Hydra multiruns through that launcher.
@@ -170,6 +170,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--no-report", action="store_true", help="do not build the report at the end")
     parser.add_argument("--dry-run", action="store_true", help="plan and validate every run, print the plan, exit")
     parser.add_argument("--list", action="store_true", help="list the known studies and exit")
+    parser.add_argument("--batched", action="store_true", help=argparse.SUPPRESS)  # every study is, now
     parser.add_argument(
         "--n-seeds", type=int, default=None, metavar="N",
         help="run N consecutive seeds from each block's first one instead of its sim.seed sweep",
@@ -184,6 +185,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                 text = f"(unreadable: {exc})"
             print(f"{path.stem}: {text}")
         return
+    if args.batched:
+        print(f"{PROG}: --batched is no longer needed: every study runs in batches on the engine", file=sys.stderr)
     if args.n_seeds is not None and args.n_seeds < 1:
         fail(f"--n-seeds: must be >= 1, got {args.n_seeds}", prog=PROG)
     if args.jobs is not None and args.jobs < 1:
@@ -218,7 +221,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
-    """The study's plan through :func:`dualarm.engine.execute` (Ray when ``hydra.launcher.backend=ray``)."""
+    """The study's plan through :func:`dualarm.engine.execution` (Ray when ``hydra.launcher.backend=ray``)."""
     from dualarm.engine import Progress, RayPool, execute, exit_code, summary
 
     settings = dict(o.split("=", 1) for o in hydra_ovs if o.startswith("hydra.launcher."))

@@ -4,7 +4,7 @@
   :class:`~dualarm.config.Config`, its run id, its folder), and the checks that need
   the whole sweep (memory, disk, folder names). The command line builds plans from
   Hydra overrides (:mod:`dualarm.cli.compose`); Python code builds them from configs.
-- **Execute** (:mod:`dualarm.engine.execute`): skip what the study holds complete, run
+- **Execute** (:mod:`dualarm.engine.execution`): skip what the study holds complete, run
   the rest in units on worker processes with the compiled kernel warm, or as Ray tasks.
 - **Write** (:mod:`dualarm.io`): time series per run, one metrics table per study.
 
@@ -20,7 +20,7 @@ Example::
     result = execute(Plan(jobs))
 """
 
-from dualarm.engine.execute import (
+from dualarm.engine.execution import (
     LocalPool,
     RayPool,
     SweepResult,

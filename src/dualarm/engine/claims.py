@@ -1,10 +1,11 @@
 """Claims: a run being simulated by a live process is not simulated again by another.
 
-Before a worker simulates a run it creates ``<study>/.claims/<run_id>``, holding its host
-and pid, by hard-linking a file it wrote first (``link`` fails if the name exists, on NFS
-too, so a claim never exists without its owner in it). Once the run's row is written (in
-a part of the study's table) the claim is marked ``done``; the sweep that merges the
-parts into ``metrics.parquet`` then removes the done claims of the runs it merged.
+Before a worker simulates a run it creates ``<study>/.claims/<run_id>`` exclusively
+(``O_CREAT | O_EXCL``) with its host and pid in it (a claim left empty by a process
+killed in between is taken as abandoned after :data:`UNREADABLE_AFTER` seconds). Once the
+run's row is written (in a part of the study's table) a line ``done`` is appended; the
+sweep that merges the parts into ``metrics.parquet`` then removes the done claims of the
+runs it merged.
 
 Another process that finds a claim skips the run: a done one is complete; a live owner's
 run is waited for at the end of the sweep (:func:`wait`). A claim whose owner is gone (a
@@ -21,7 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from dualarm.io import HOST, pid_alive, temporary_owner
+from dualarm.io import HOST, pid_alive
 from dualarm.locations import CLAIMS_DIR
 
 
@@ -47,12 +48,12 @@ def _path(study_dir: Path, run_id: str) -> Path:
 
 
 def owner(path: Path) -> Owner | None:
-    """The owner named in a claim file, or None if it is gone or unreadable."""
+    """The owner named in a claim file, or None if it is gone, empty or unreadable."""
     try:
-        words = path.read_text().split()
-        done = words[0] == "done"
-        host, pid = words[1:3] if done else words[:2]
-        return Owner(host, int(pid), done)
+        with open(path) as fh:
+            lines = fh.read().splitlines()
+        host, pid = lines[0].split()[:2]
+        return Owner(host, int(pid), "done" in lines[1:])
     except (OSError, ValueError, IndexError):
         return None
 
@@ -74,41 +75,38 @@ def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None, bo
         The claim was a dead process's: its run may be complete but not merged yet.
     """
     path = _path(study_dir, run_id)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mine = path.with_name(f".{run_id}~{os.getpid()}~{secrets.token_hex(3)}~{HOST}")
-    mine.write_text(f"{HOST} {os.getpid()} {time.time():.3f}\n")
+    folder = path.parent
+    if not folder.is_dir():
+        folder.mkdir(parents=True, exist_ok=True)
     took_over = False
-    try:
-        for _ in range(3):
-            try:
-                os.link(mine, path)
-                return path, None, took_over
-            except FileExistsError:
-                pass
+    for _ in range(3):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
             who = owner(path)
             if who is not None and who.alive:
                 return None, who, False
             if who is None and not _stale(path):
-                time.sleep(0.05)  # being replaced right now
+                time.sleep(0.05)  # being written right now
                 continue
             try:  # a dead owner's claim: rename it away (only one taker succeeds), then try again
                 os.rename(path, path.with_name(f".{run_id}.dead.{secrets.token_hex(3)}"))
                 took_over = True
             except FileNotFoundError:
                 pass
-        who = owner(path)
-        return None, who or Owner(HOST, -1), False
-    finally:
-        mine.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{HOST} {os.getpid()} {time.time():.3f}\n")
+        return path, None, took_over
+    who = owner(path)
+    return None, who or Owner(HOST, -1), False
 
 
 def mark_done(path: Path | None) -> None:
     """Mark a claim this process holds as done (its run's row is written)."""
-    if path is None:
-        return
-    tmp = path.with_name(f".{path.name}~{os.getpid()}~{secrets.token_hex(3)}~{HOST}")
-    tmp.write_text(f"done {HOST} {os.getpid()} {time.time():.3f}\n")
-    os.replace(tmp, path)
+    if path is not None:
+        with open(path, "a") as fh:
+            fh.write("done\n")
 
 
 def remove_done(study_dir: Path, run_ids: set[str]) -> None:
@@ -116,11 +114,11 @@ def remove_done(study_dir: Path, run_ids: set[str]) -> None:
     folder = Path(study_dir) / CLAIMS_DIR
     if not folder.is_dir():
         return
-    for path in folder.iterdir():
-        if path.name in run_ids:
-            who = owner(path)
+    for entry in os.scandir(folder):
+        if entry.name in run_ids:
+            who = owner(Path(entry.path))
             if who is not None and who.done:
-                path.unlink(missing_ok=True)
+                os.unlink(entry.path)
 
 
 def _stale(path: Path) -> bool:
@@ -162,10 +160,8 @@ def dead(study_dir: Path) -> list[Path]:
         return []
     out = []
     for path in folder.iterdir():
-        if path.name.startswith("."):  # taken over, or a claim being made by a process now gone
-            maker = temporary_owner(path)
-            if ".dead." in path.name or (maker is not None and maker[0] == HOST and not pid_alive(maker[1])):
-                out.append(path)
+        if path.name.startswith("."):  # a claim taken over from a dead process
+            out.append(path)
             continue
         who = owner(path)
         if (who is not None and who.host == HOST and not pid_alive(who.pid)) or (who is None and _stale(path)):

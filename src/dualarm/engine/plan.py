@@ -14,6 +14,7 @@ digits of the config hash, and names that would collide within a study get the h
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import shutil
@@ -33,7 +34,7 @@ ROW_BYTES = 96 * 8
 WORK_BYTES_PER_STEP = 40 * 8
 #: On-disk size of a time-series row (Parquet, snappy; measured on the default run: 3.4 MB
 #: for 5001 rows) and of a saved recording per step (about 1.7 MB for 5001 steps).
-DISK_BYTES_PER_ROW = 680
+DISK_BYTES_PER_ROW = 550
 RRD_BYTES_PER_STEP = 340
 #: Wall time per control step of the compiled kernel per RK4 substep pair, and per run
 #: around it [s] (benchmarks/bench_kernel.py: 1.4-1.9 us per step at 2 substeps).
@@ -162,11 +163,15 @@ def run_name(parts: Iterable[str], cfg_hash: str = "", with_hash: bool = False) 
     return name + suffix
 
 
+@functools.cache
+def _default_choices() -> dict[str, str]:
+    return Config().choices
+
+
 def name_parts(config: Config, value_overrides: Sequence[str] = (), default: Config | None = None) -> list[str]:
     """The parts of a run's name: group options that differ from ``default``, the value
     overrides (sorted), and the seed when it is not the default one."""
-    default = default or Config()
-    mine, base = config.choices, default.choices
+    mine, base = config.choices, (default.choices if default is not None else _default_choices())
     parts = [f"{g}={mine[g]}" for g in mine if g != "seed" and mine[g] != base[g]]
     parts += sorted(o for o in value_overrides if not o.startswith("sim.seed="))
     if mine["seed"] != base["seed"]:

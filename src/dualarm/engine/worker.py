@@ -52,11 +52,16 @@ def _reference(cfg: Any) -> dict:
 
 
 def warm() -> int:
-    """Load the compiled kernel in this process (a worker's first task); returns its pid."""
+    """Load the compiled kernel in this process (a worker's start-up); returns its pid.
+
+    A two-step run loads every compiled function from numba's cache now, while the
+    command that started the worker is still planning, instead of in the first unit.
+    """
     import os
 
-    from dualarm.simulation import simulate  # noqa: F401  (imports and loads the cached kernel)
+    from dualarm.simulation import warm_up
 
+    warm_up()
     return os.getpid()
 
 
@@ -129,10 +134,8 @@ class Completed:
         self._seen: set[str] = set()
 
     def _read(self, path: Path) -> None:
-        import pyarrow.parquet as pq
-
         try:
-            table = pq.read_table(path, columns=[c for c in self.COLUMNS if c in pq.read_schema(path).names])
+            table = io.read_parquet(path, columns=self.COLUMNS)
         except Exception:  # being replaced, or damaged: read_study reports it
             return
         for row in table.to_pylist():
@@ -175,7 +178,7 @@ def run_unit(jobs: Sequence[Job], report: Callable[[list[Outcome]], None] | None
     report : callable, optional
         Called with the outcomes of each finished job (for live progress).
     """
-    from dualarm.engine.execute import is_complete
+    from dualarm.engine.execution import is_complete
 
     outcomes: list[Outcome] = []
     completed: dict[Path, Completed] = {}

@@ -202,7 +202,10 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
 
 
 def build_report(
-    results_dir: str | Path | Sequence[str | Path], out_dir: str | Path | None = None, merge: bool = False
+    results_dir: str | Path | Sequence[str | Path],
+    out_dir: str | Path | None = None,
+    merge: bool = False,
+    problems: list[str] | None = None,
 ) -> Path:
     """Build the report of a study folder: ``report/report.md``, ``report.html``, ``table2.csv``, figures.
 
@@ -221,6 +224,9 @@ def build_report(
         Where ``report/`` goes; the (first) study folder by default.
     merge : bool
         Allow a folder holding several studies (see :func:`dualarm.report.load.load`).
+    problems : list, optional
+        Receives one line per file that was skipped and per run left out (also listed in
+        the report itself).
 
     Returns
     -------
@@ -254,6 +260,8 @@ def build_report(
                 os.chmod(path, 0o666 & ~_umask())
         _fsync_tree(build)
         _switch(out / REPORT, build)
+        if problems is not None:
+            problems.extend(res.problems)
     except BaseException:
         shutil.rmtree(build, ignore_errors=True)
         raise

@@ -24,11 +24,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     from dualarm.report import ReportError, build_report
 
     dirs = args.results_dir[0] if len(args.results_dir) == 1 else args.results_dir
+    problems: list[str] = []
     try:
-        path = build_report(dirs, args.out, merge=args.merge)
+        path = build_report(dirs, args.out, merge=args.merge, problems=problems)
     except ReportError as exc:
         print(f"dualarm-report: error: {exc}", file=sys.stderr)
         return 2
+    for line in problems:  # what the report left out: one line each (the report lists them too)
+        print(f"dualarm-report: {line}", file=sys.stderr)
     print(f"report written: {path} (and {path.with_suffix('.html').name})")
     return 0
 

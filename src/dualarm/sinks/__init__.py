@@ -195,6 +195,20 @@ class NullSink:
         """Nothing to close."""
 
 
+def port_in_use(port: int, host: str = "127.0.0.1") -> str | None:
+    """Why ``host:port`` cannot be served on (e.g. ``Address already in use``), or None if it can."""
+    import socket
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    finally:
+        sock.close()
+    return None
+
+
 #: The last bytes of a complete Rerun recording: a footer marker Rerun writes when the
 #: recording is closed (``rerun_bindings.check_for_rrd_footer`` looks for the same).
 RRD_FOOTER = b"RRF2FOOT"

@@ -76,7 +76,7 @@ import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
-from dualarm.sinks import RerunConfig, StreamSink, parse_url
+from dualarm.sinks import RerunConfig, StreamSink, parse_url, port_in_use
 
 log = logging.getLogger("dualarm.rerun")
 
@@ -450,6 +450,10 @@ class RerunSink(StreamSink):
         if port in _SERVERS:
             rec.connect_grpc(self.url, default_blueprint=bp)
             return True
+        busy = port_in_use(port)
+        if busy is not None:  # Rerun's server would log errors and serve nothing
+            self._warn(f"rerun.mode=serve: cannot serve on 127.0.0.1:{port} ({busy}); the run goes on unstreamed")
+            return False
         try:
             rec.set_sinks(rr.GrpcServerSink(bind_ip="127.0.0.1", port=port), default_blueprint=bp)
         except Exception as exc:

@@ -31,8 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import pyarrow.parquet as pq
-
 from dualarm import io
 from dualarm.engine import claims
 from dualarm.engine.plan import Job, Plan
@@ -140,6 +138,10 @@ class LocalPool:
 
     def __init__(self, workers: int) -> None:
         ctx = multiprocessing.get_context("spawn")
+        # One BLAS thread per worker: the workers are the parallelism, and OpenBLAS's idle
+        # threads would otherwise spin on the cores the other workers need (the env is read
+        # when a worker imports numpy, so it is set before they are spawned).
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         self.queue = ctx.Queue()
         self.workers = workers
         self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(self.queue,))
@@ -404,7 +406,7 @@ def finish_study(study_dir: Path) -> None:
     table = study_dir / METRICS
     if table.is_file():
         try:
-            ids = set(pq.read_table(table, columns=["run_id"]).column("run_id").to_pylist())
+            ids = set(io.read_parquet(table, columns=["run_id"]).column("run_id").to_pylist())
         except Exception:
             ids = set()
         claims.remove_done(study_dir, ids)
