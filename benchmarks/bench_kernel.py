@@ -88,10 +88,9 @@ class DualarmKernel:
         self.out = np.zeros((self.n, kernel.N_COLS))
 
     def __call__(self) -> float:
-        x = self.prep.x0.copy()
-        filt = np.zeros(12)
+        x, aux, cstate = self.prep.state()
         t0 = time.perf_counter()
-        status, rows, _ = self.prep.run(x, filt, 0, self.n, self.out)
+        status, rows, _ = self.prep.run(x, aux, cstate, 0, self.n, self.out)
         wall = time.perf_counter() - t0
         if status != kernel.OK or rows != self.n:
             raise RuntimeError(f"dualarm benchmark run failed: status {status} after {rows} rows")

@@ -29,8 +29,13 @@ dualarm_mujoco = importlib.import_module("dualarm_mujoco")
 _sim = importlib.import_module("dualarm.simulation")
 
 
+#: The MuJoCo peer's grasp is springs without a friction cone (dualarm_mujoco): compare with
+#: dualarm's grasp where its cone never binds, i.e. a friction coefficient no force reaches.
+NO_CONE = dict(mu=1e9)
+
+
 def _start_state(cfg: Config) -> np.ndarray:
-    """dualarm's initial state (arms at the path start, object held in equilibrium), shape (18,)."""
+    """dualarm's initial state (arms at the path start, object held in equilibrium), shape (22,)."""
     return _sim._initial_state(cfg, _sim.reference(cfg, np.zeros(1)))
 
 
@@ -53,6 +58,7 @@ def _perturbed_states(cfg: Config, n: int, seed: int) -> list[np.ndarray]:
         x[6:12] = rng.normal(0.0, 0.5, 6)  # [rad/s]
         x[12:15] += rng.normal(0.0, 0.002, 3)  # [m]
         x[15:18] = rng.normal(0.0, 0.1, 3)  # [m/s]
+        x = _sim.anchored_state(cfg, x)  # the springs' stretch as positioned: anchors at the face centres
         kernel.contacts(P, W, x, cs)
         d1, fn1, d2, fn2 = cs[3], cs[4], cs[8], cs[9]
         # Keep states where each normal force k_e d + c_e dd is clearly unclipped (> 0.5 N).
@@ -70,8 +76,8 @@ def _full_mass(model, data) -> np.ndarray:
 @pytest.mark.parametrize(
     "cfg",
     [
-        Config(),
-        Config().replace(arm=dict(I1=0.01, m2=0.8, m3=0.3, Jm=2e-3), payload=dict(mass=2.0)),
+        Config().replace(object=NO_CONE),
+        Config().replace(arm=dict(I1=0.01, m2=0.8, m3=0.3, Jm=2e-3), payload=dict(mass=2.0), object=NO_CONE),
     ],
     ids=["default", "other-inertia"],
 )
@@ -97,7 +103,7 @@ def _acc_error(cfg: Config, far: float, states: list[np.ndarray], seed: int) -> 
     data = mujoco.MjData(model)
     packed = _sim._pack(cfg)
     rng = np.random.default_rng(seed)
-    dx = np.empty(18)
+    dx = np.empty(kernel.N_X)
     err, scale = 0.0, 0.0
     for x in states:
         tau = rng.normal(0.0, 1.0, 6)  # [N m]
@@ -113,7 +119,8 @@ def _acc_error(cfg: Config, far: float, states: list[np.ndarray], seed: int) -> 
 
 
 def test_accelerations_match_dualarm_and_converge_with_far_anchors() -> None:
-    cfg = Config().replace(uncertainty=dict(friction=(0.01, 0.02, 0.03)))  # friction too: B -> joint damping
+    # Joint friction too: B -> joint damping.
+    cfg = Config().replace(uncertainty=dict(friction=(0.01, 0.02, 0.03)), object=NO_CONE)
     states = _perturbed_states(cfg, 6, seed=5)
     err = _acc_error(cfg, dualarm_mujoco.FAR, states, seed=7)
     err_far = _acc_error(cfg, 10.0 * dualarm_mujoco.FAR, states, seed=7)

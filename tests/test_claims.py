@@ -94,7 +94,7 @@ def test_paper_noise_drops_the_object_visibly(controller: str, seed: int) -> Non
     assert res.status == "failed"
     assert res.fail_time is not None and math.isfinite(res.fail_time)
     assert 0.0 < res.fail_time < cfg.sim.duration
-    assert "dropped" in res.reason
+    assert res.metrics["lost_contact"] and ("dropped" in res.reason or "slipped" in res.reason)
     m = res.metrics
     assert m["status"] == "failed"
     assert m["lost_contact"] is True

@@ -195,7 +195,7 @@ def test_failed_runs_give_a_distinct_exit_status(tmp_path):
                    f"out_root={tmp_path}", cwd=tmp_path)  # fmt: skip
     assert proc.returncode == EXIT_FAILED_RUNS, proc.stdout + proc.stderr
     failed = [ln for ln in lines(proc) if ln.startswith("failed: ")]
-    assert len(failed) >= 1 and all("dropped" in ln for ln in failed)
+    assert len(failed) >= 1 and all(("dropped" in ln or "slipped" in ln) for ln in failed)
     ok = dualarm("controller=smc", TINY, "rerun=off", f"out_root={tmp_path}", cwd=tmp_path)
     assert ok.returncode == 0
 
@@ -223,7 +223,8 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
     cfg = yaml.safe_load(proc.stdout)
     assert cfg["path"]["kind"] == "square" and cfg["payload"]["mass"] == 2.0
     help_ = dualarm("--help", cwd=tmp_path)
-    assert help_.returncode == 0 and "controller: pd, smc, smc_sat, smc_tanh" in help_.stdout
+    assert help_.returncode == 0 and "controller: ctc, pd, smc, smc_sat, smc_tanh, sta" in help_.stdout
+    assert "schema/" not in help_.stdout  # the controllers' schemas are not choices
     assert "recording.rrd" in help_.stdout and "metrics.parquet" in help_.stdout
     info = subprocess.run([sys.executable, "-m", "dualarm", "--info", "plugins"], cwd=tmp_path, capture_output=True,
                           text=True)  # fmt: skip

@@ -8,7 +8,9 @@ hand-packed parameter vectors:
 - gravity compensation holds an arm still;
 - viscous friction dissipates energy monotonically, at the rate qd^T B qd;
 - the contact law is F_n = k_e delta + c_e ddelta while delta > 0 and zero otherwise,
-  and the arm feels exactly -J^T F of the force it applies to the object.
+  and the arm feels exactly -J^T F of the force it applies to the object;
+- the tangential grasp is a spring-damper on the stretch state (inside the friction
+  cone; the cone itself is tested in ``test_friction.py``).
 
 "No contact" is made by zero contact gains (k_e = c_e = k_t = c_t = 0): the contact
 force is then exactly 0 whatever the penetration, so the arms can swing freely
@@ -21,7 +23,27 @@ import numpy as np
 import pytest
 
 from dualarm.config import ArmConfig
-from dualarm.kernel import N_W, W_B1, W_BX1, W_BX2, W_CE, W_CT, W_KE, W_KT, W_LEN, contacts, rhs, rk4_step
+from dualarm.kernel import (
+    KC,
+    N_AUX,
+    N_W,
+    N_X,
+    W_B1,
+    W_BX1,
+    W_BX2,
+    W_CE,
+    W_CONTACT,
+    W_CT,
+    W_KE,
+    W_KT,
+    W_LEN,
+    W_MU,
+    W_SLIP,
+    X_Z,
+    contacts,
+    rhs,
+    rk4_step,
+)
 from dualarm.model import arm as armmod
 
 ARM = ArmConfig()
@@ -30,13 +52,17 @@ P = armmod.arm_params(ARM, gravity=G)
 H = 5e-4  # [s] the simulation's default RK4 substep (T_s = 1 ms, 2 substeps)
 
 
-def pack_w(length: float = 0.1, gains: tuple = (0.0, 0.0, 0.0, 0.0), friction=(0.0, 0.0, 0.0)) -> np.ndarray:
-    """Kernel vector W: bases at -/+ d/2, object length, (k_e, c_e, k_t, c_t), friction B."""
+def pack_w(
+    length: float = 0.1, gains: tuple = (0.0, 0.0, 0.0, 0.0), friction=(0.0, 0.0, 0.0), mu: float = 1e9
+) -> np.ndarray:
+    """Kernel vector W: bases at -/+ d/2, object length, (k_e, c_e, k_t, c_t), joint friction B,
+    and the contacts' friction coefficient (by default one no force reaches: no sliding)."""
     W = np.zeros(N_W)
     W[W_BX1], W[W_BX2] = -ARM.base_separation / 2, ARM.base_separation / 2
     W[W_LEN] = length
     W[W_KE], W[W_CE], W[W_KT], W[W_CT] = gains
     W[W_B1 : W_B1 + 3] = friction
+    W[W_MU], W[W_CONTACT], W[W_SLIP] = mu, 1.0, 0.005
     return W
 
 
@@ -60,20 +86,24 @@ E_FLOOR = arm_energy(np.concatenate([[0.0, -np.pi / 2, 0.0] * 2, np.zeros(12)]))
 def random_state(seed: int) -> np.ndarray:
     """Both arms at random angles with rates of ~1 rad/s; the object somewhere in front."""
     rng = np.random.default_rng(seed)
-    x = np.zeros(18)
+    x = np.zeros(N_X)
     x[0:6] = rng.uniform(-np.pi, np.pi, 6)
     x[6:12] = rng.normal(0.0, 1.0, 6)
     x[12:15] = (0.0, 0.5, 0.3)
     return x
 
 
-def integrate(x, W, tau, h, n, m_obj=1.0, every=1):
-    """Advance x in place by n RK4 steps; return the states every ``every`` steps."""
-    k = [np.zeros(18) for _ in range(5)]
+def integrate(x, W, tau, h, n, m_obj=1.0, every=1, aux=None):
+    """Advance x in place by n RK4 steps; return the states every ``every`` steps.
+
+    ``aux`` (shape (N_AUX,)) accumulates the contacts' slip and friction work."""
+    k = [np.zeros(N_X) for _ in range(5)]
+    kc = np.zeros(2 * KC)
+    aux = np.zeros(N_AUX) if aux is None else aux
     fe = np.zeros(3)
     out = [x.copy()]
     for step in range(n):
-        rk4_step(P, W, x, tau, m_obj, fe, h, *k)
+        rk4_step(P, W, x, tau, m_obj, fe, h, kc, aux, False, *k)
         if (step + 1) % every == 0:
             out.append(x.copy())
     return np.array(out)
@@ -120,12 +150,12 @@ def test_object_alone_falls_freely():
     x = random_state(3)
     x[15:18] = (0.1, -0.2, 0.3)
     for m_obj in (0.5, 1.0, 2.0):
-        dx = np.zeros(18)
+        dx = np.zeros(N_X)
         rhs(P, pack_w(), x, np.zeros(6), m_obj, np.zeros(3), dx)
         np.testing.assert_array_equal(dx[12:15], x[15:18])
         np.testing.assert_allclose(dx[15:18], [0.0, 0.0, -G], rtol=0, atol=1e-15)
     # An external force adds f/m (MODEL §3: m_o a = F1 + F2 - m_o g z + f_dist).
-    dx = np.zeros(18)
+    dx = np.zeros(N_X)
     rhs(P, pack_w(), x, np.zeros(6), 2.0, np.array([1.0, -2.0, 3.0]), dx)
     np.testing.assert_allclose(dx[15:18], [0.5, -1.0, 1.5 - G], rtol=0, atol=1e-15)
     t = 0.5
@@ -185,9 +215,10 @@ K_E, C_E, K_T, C_T = 500.0, 22.0, 5000.0, 70.0  # [N/m], [N s/m]: MODEL §3 orde
 
 def grasp_state(seed: int, d1: float, d2: float, dd1: float | None = None) -> tuple[np.ndarray, float]:
     """Both arms near the default grasp with small random rates; the object placed so that
-    the penetrations are exactly d1 and d2 [m]. Returns (state, object length)."""
+    the penetrations are exactly d1 and d2 [m]; each tangential spring anchored at its face's
+    centre (stretch = the end-effector's y, z offset from the object). Returns (state, length)."""
     rng = np.random.default_rng(seed)
-    x = np.zeros(18)
+    x = np.zeros(N_X)
     bx = ARM.base_separation / 2
     ee1 = np.array([-0.045, 0.5, 0.3]) + rng.normal(0, 0.01, 3)
     ee2 = np.array([0.045, 0.5, 0.3]) + rng.normal(0, 0.01, 3)
@@ -204,6 +235,8 @@ def grasp_state(seed: int, d1: float, d2: float, dd1: float | None = None) -> tu
     if dd1 is not None:  # set the object's x rate so that ddelta1 = dd1
         v1 = armmod.jacobian(x[0:3], ARM) @ x[6:9]
         x[15] = v1[0] - dd1
+    x[X_Z : X_Z + 2] = ee1[1:] - x[13:15]
+    x[X_Z + 2 : X_Z + 4] = ee2[1:] - x[13:15]
     return x, length
 
 
@@ -250,21 +283,23 @@ def test_no_force_without_penetration(d1):
     assert out[3] == pytest.approx(d1, abs=1e-15)
     assert out[9] > 0.0  # the other contact is still pressed
     # The arm and the object then move as if contact 1 did not exist.
-    dx_c, dx_0 = np.zeros(18), np.zeros(18)
+    dx_c, dx_0 = np.zeros(N_X), np.zeros(N_X)
     rhs(P, W, x, np.zeros(6), 1.0, np.zeros(3), dx_c)
     rhs(P, pack_w(length, (0.0, 0.0, 0.0, 0.0)), x, np.zeros(6), 1.0, np.zeros(3), dx_0)
     np.testing.assert_array_equal(dx_c[6:9], dx_0[6:9])
 
 
 def test_normal_force_clipped_at_zero_when_separating_fast():
-    """delta > 0 but k_e delta + c_e ddelta < 0: F_n = max(0, ...) = 0 (a dropout), while
-    the tangential grasp still acts (MODEL §3: it acts while delta > 0)."""
+    """delta > 0 but k_e delta + c_e ddelta < 0: F_n = max(0, ...) = 0 (a dropout), and with
+    no normal force there is no tangential force either, whatever mu (MODEL §3 revised)."""
     x, length = grasp_state(8, d1=0.001, d2=0.005, dd1=-1.0)  # 500*0.001 - 22*1 < 0
     W = pack_w(length, (K_E, C_E, K_T, C_T))
     out = np.zeros(16)
     contacts(P, W, x, out)
-    assert out[3] > 0 and out[4] == 0.0 and out[0] == 0.0
-    assert np.abs(out[1:3]).max() > 0.0
+    assert out[3] > 0 and out[4] == 0.0
+    np.testing.assert_array_equal(out[0:3], 0.0)
+    assert np.abs(x[X_Z : X_Z + 2]).max() > 1e-4  # the spring is stretched: without the rule it would pull
+    assert out[9] > 0.0 and np.abs(out[6:8]).max() > 0.0  # contact 2, pressed, still holds tangentially
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -283,7 +318,7 @@ def test_contact_forces_are_equal_and_opposite(seed):
     assert np.abs(F1).max() > 1.0 and np.abs(F2).max() > 1.0
     tau = np.random.default_rng(seed).normal(0, 1, 6)
     m_obj = 1.3
-    dx_c, dx_0 = np.zeros(18), np.zeros(18)
+    dx_c, dx_0 = np.zeros(N_X), np.zeros(N_X)
     rhs(P, W, x, tau, m_obj, np.zeros(3), dx_c)
     rhs(P, pack_w(length, (0.0, 0.0, 0.0, 0.0)), x, tau, m_obj, np.zeros(3), dx_0)
     for i, F in ((0, F1), (3, F2)):

@@ -61,7 +61,7 @@ def mixed(tmp_path_factory):
             "path=circle,square",
             "noise=none,encoder",
             "disturbance=none,payload_step",
-            "controller.eps=0.03",
+            "controller.force_feedforward=desired",  # a key every controller kind has
             "sim.seed=7",
             SHORT,
             "rerun=off",
@@ -285,7 +285,7 @@ def test_run_names_are_bounded_and_unique():
 def test_a_long_command_line_runs_in_a_bounded_folder(tmp_path):
     """Issue 13 item 7: a name over 255 bytes once failed with ENAMETOOLONG after the simulation."""
     proc = subprocess.run(
-        [str(BIN / "dualarm"), "rerun=off", "controller.kp=[2000.0,2000.0,450.0]", "controller.kd=[40.0,40.0,9.0]",
+        [str(BIN / "dualarm"), "rerun=off", "controller.switching=sign", "controller.eps=0.05", "object.mu=1.5",
          "controller.lam=[30.0,30.0,30.0]", "controller.k=[1.0,1.0,1.0]", "sim.initial_offset=[0.0,0.0,0.0]",
          "uncertainty.friction=[0.0,0.0,0.0]", "sim.duration=0.05", f"out_root={tmp_path}"],
         capture_output=True, text=True, timeout=120, cwd=tmp_path,

@@ -149,7 +149,7 @@ def test_lost_contact_fails_keeps_rows_and_metrics() -> None:
     res = simulate(cfg)
     dt = cfg.sim.dt
     assert res.status == "failed"
-    assert "dropped" in res.reason
+    assert res.metrics["lost_contact"] and ("dropped" in res.reason or "slipped" in res.reason)
     assert res.fail_time is not None and res.fail_time < cfg.sim.duration
     assert len(res.data) > 1
     t = res.t

@@ -58,7 +58,8 @@ def test_the_study_table_has_one_row_per_run_with_config_and_metrics(study):
     df = table.to_pandas().set_index("run_dir")
     sq = df.loc["sq"]
     assert (sq["path"], sq["controller"], sq["scenario"], sq["status"]) == ("square", "smc", "s", "ok")
-    assert sq["path.kind"] == "square" and sq["sim.duration"] == 0.05 and list(sq["controller.kp"]) == [2000, 2000, 450]
+    assert sq["path.kind"] == "square" and sq["sim.duration"] == 0.05 and list(sq["controller.lam"]) == [30, 30, 30]
+    assert "controller.kp" not in df.columns  # a PD gain, and no run here is a PD
     assert sq["run_id"] == sq["config_hash"] == io.config_hash(Config.from_dict(__import__("json").loads(sq["config"])))
     assert df.loc["b", "seed"] == 1 and df.loc["b", "noise.sigma"] == 1e-4
     assert df.loc["a", "ise11"] > 0 and df.loc["a", "rows"] == 51 and bool(df.loc["a", "timeseries"])

@@ -31,7 +31,7 @@ import pinocchio as pin
 import pytest
 
 from dualarm.config import ArmConfig
-from dualarm.kernel import N_W, W_B1, W_BX1, W_BX2, W_CE, W_CT, W_KE, W_KT, W_LEN, rhs
+from dualarm.kernel import N_W, N_X, W_B1, W_BX1, W_BX2, W_CE, W_CT, W_KE, W_KT, W_LEN, rhs
 from dualarm.model import arm as armmod
 
 ATOL = 1e-9  # see the module docstring
@@ -183,10 +183,10 @@ def test_kernel_forward_dynamics_matches_pinocchio(setup):
     W[W_B1 : W_B1 + 3] = B
     states = random_states(7)
     for (qa, qda), (qb, qdb) in zip(states[:-1], states[1:], strict=True):
-        x = np.zeros(18)
+        x = np.zeros(N_X)
         x[0:3], x[3:6], x[6:9], x[9:12] = qa, qb, qda, qdb
         tau = rng.normal(0.0, 2.0, 6)
-        dx = np.zeros(18)
+        dx = np.zeros(N_X)
         rhs(P, W, x, tau, 1.0, np.zeros(3), dx)
         for q, qd, t, acc in ((qa, qda, tau[:3], dx[6:9]), (qb, qdb, tau[3:], dx[9:12])):
             M = pin_mass(model, data, q)
@@ -211,7 +211,7 @@ def test_world_end_effector_position_with_base_offset(which):
     W[W_BX1], W[W_BX2], W[W_LEN] = -arm.base_separation / 2, arm.base_separation / 2, 0.1
     out = np.zeros(16)
     for q, qd in random_states(8, n=5):
-        x = np.zeros(18)
+        x = np.zeros(N_X)
         x[3 * which : 3 * which + 3] = q
         x[6 + 3 * which : 9 + 3 * which] = qd
         contacts(P, W, x, out)

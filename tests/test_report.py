@@ -231,7 +231,7 @@ def test_failed_run_shown_as_dropped(sweep):
     assert f"failed: {failed['run_dir'].iloc[0]}" in text
     per_run = next(t for t in md_tables(text) if t[0][0] == "Run")
     statuses = [r[1] for r in per_run[1:]]
-    assert sum(s.startswith("failed: object dropped") for s in statuses) == 1
+    assert sum(s.startswith(("failed: object dropped", "failed: object slipped")) for s in statuses) == 1
     assert len(per_run) - 1 == len(metrics)  # every run has a row, the failed one included
     assert "lost the object" in text.split("## 1.")[0]  # the summary says so
     html = (sweep / REPORT / "report.html").read_text(encoding="utf-8")

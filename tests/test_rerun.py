@@ -235,7 +235,7 @@ def test_failed_run_is_recorded_up_to_the_drop(tmp_path):
     np.testing.assert_array_equal(step, np.arange(len(result.t)))
     (event,) = [c for c in chunks["/events"] if not c.is_static]
     (text,) = event.to_record_batch().column("TextLog:text").to_pylist()
-    assert "dropped" in text[0] and f"{result.fail_time:.4f}" in text[0]
+    assert ("dropped" in text[0] or "slipped" in text[0]) and f"{result.fail_time:.4f}" in text[0]
 
 
 @pytest.mark.parametrize("url", ["http://127.0.0.1:9876", "rerun+http://127.0.0.1:9876/", "rerun+http://:9876/proxy"])

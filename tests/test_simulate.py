@@ -162,7 +162,8 @@ def test_required_friction_coefficient_is_reported() -> None:
     a_max <= r (2.9^2 + 2.3) = 1.1 m/s^2 < 1.5 m/s^2.
     """
     for mass in (1.0, 2.0):
-        cfg = Config().replace(controller=SMC_SAT, payload=dict(mass=mass))
+        # mu = 10: a grasp that never slides (2 kg needs mu >= 1.96 at rest), so the ratio shows in full.
+        cfg = Config().replace(controller=SMC_SAT, payload=dict(mass=mass), object=dict(mu=10.0))
         res = simulate(cfg)
         assert res.ok
         g, fd = cfg.sim.gravity, cfg.object.squeeze_force

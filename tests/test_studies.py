@@ -95,7 +95,7 @@ def test_paper_table2_reports_the_dropped_object(paper_table2):
     assert problems == [] and len(metrics) == 10
     failed = metrics[metrics["status"] == "failed"]
     assert len(failed) >= 1 and set(failed["noise"]) == {"gaussian_paper"}
-    assert all("dropped" in r for r in failed["reason"])
+    assert all(("dropped" in r or "slipped" in r) for r in failed["reason"]) and failed["lost_contact"].all()
     # The study expects these failures: listed, counted, and the exit status stays 0.
     assert f"{len(failed)} failed, {len(failed)} of them expected" in proc.stdout
     listed = [ln for ln in proc.stdout.splitlines() if ln.startswith("failed (expected): ")]

@@ -1,3 +1,6 @@
-# PD with arm gravity compensation (kp, kd from dualarm.config.ControllerConfig).
+# PD with arm gravity compensation, the paper's baseline.
+# Gains and their units: dualarm.controllers.pd.PDConfig (the schema below).
+defaults:
+  - /schema/controller/pd@_here_
+  - _self_
 name: pd
-kind: pd

@@ -1,2 +1,6 @@
-# The paper's sliding-mode controller: switching term K sign(s) (gains from dualarm.config.ControllerConfig).
+# The paper's sliding-mode controller: switching term K sign(s).
+# Gains and their units: dualarm.controllers.smc.SMCConfig (the schema below).
+defaults:
+  - /schema/controller/smc@_here_
+  - _self_
 name: smc

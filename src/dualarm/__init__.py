@@ -14,7 +14,6 @@ from dualarm.config import (
     ArmConfig,
     Config,
     ConfigError,
-    ControllerConfig,
     DisturbanceConfig,
     NoiseConfig,
     ObjectConfig,
@@ -23,6 +22,7 @@ from dualarm.config import (
     SimSettings,
     UncertaintyConfig,
 )
+from dualarm.controllers import ControllerConfig
 
 if TYPE_CHECKING:
     from dualarm.model.arm import KinematicsError

@@ -20,7 +20,10 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dualarm.controllers import ControllerConfig
 
 Vec3 = tuple[float, float, float]
 
@@ -109,7 +112,10 @@ class ArmConfig:
 
 @dataclass(frozen=True)
 class ObjectConfig:
-    """The carried object and the grasp contacts (MODEL §3).
+    """The carried object and the grasp contacts (MODEL §3): a unilateral normal spring-damper and a
+    tangential spring-damper limited by a Coulomb cone, ``|F_t| <= mu F_n`` (stick-slip, see
+    :mod:`dualarm.kernel`). A contact whose accumulated slip passes ``slip_limit`` has let the object
+    go: the run fails with "object slipped".
 
     Damping is not given by the paper. It is set from a damping ratio ``zeta`` on the
     object's modes between the two end-effectors held fixed: normal mode
@@ -124,9 +130,16 @@ class ObjectConfig:
     k_t: float = 5000.0  # [N/m] tangential grasp spring; 1 kg sags 1 mm (pre-compensated)
     zeta: float = 0.7  # [-] damping ratio of the object's grasp modes (MODEL §3)
     squeeze_force: float = 5.0  # [N] desired normal force F_d per contact (paper §4)
+    # [-] Coulomb friction at each contact (|F_t| <= mu F_n). Holding 1 kg with 5 N per side needs
+    # mu >= m g / (2 F_d) = 0.98 at rest, and more while the object accelerates (measured mu_req:
+    # 1.2 on the circle, about 2 on the square). 1.5 is a soft elastomer fingertip pad (silicone,
+    # polyurethane) on a dry rigid object, mu = 1-2: half again the static need, short of the square's.
+    mu: float = 1.5
+    slip_limit: float = 0.005  # [m] slip at a contact that loses the object (half the 10 mm squeeze compression)
+    contact: bool = True  # false: the arms move without touching the object (no contact forces, no grasp checks)
 
     def __post_init__(self) -> None:
-        _positive(self, "object", "length", "k_e", "k_t", "squeeze_force")
+        _positive(self, "object", "length", "k_e", "k_t", "squeeze_force", "mu", "slip_limit")
         _positive(self, "object", "zeta", allow_zero=True)
         if self.squeeze_force / self.k_e >= self.length / 2:
             raise ConfigError(
@@ -175,47 +188,6 @@ class PathConfig:
             raise ConfigError(
                 "path.corner_radius", f"must be at most side/2 = {self.side / 2}; got {self.corner_radius}"
             )
-
-
-@dataclass(frozen=True)
-class ControllerConfig:
-    """Joint-space controller of each arm (MODEL §5); one set of gains per controller.
-
-    Gains were tuned once on the nominal circle and are not re-tuned per scenario.
-
-    SMC (``kind: smc``): ``tau = M^ qdd_r + C^ qd_r + G^ + J^T F^ + K phi(s)``,
-    ``s = lam e + de``. ``lam`` = 30 1/s puts the sliding-surface time constant at
-    33 ms, well below the 4 s lap and well above T_s. ``k`` = 1 N m exceeds the
-    torque a 20 % model error makes on the nominal circle (about 0.4 N m at the
-    shoulder) and keeps ``k T_s / (M_min eps)`` = 1e-3 / (0.03 * 0.05) = 0.67 below 1,
-    so the boundary layer (``eps`` = 0.05 rad/s) does not chatter at 1 ms.
-
-    PD (``kind: pd``): ``tau = kp e + kd de + G^`` (arm gravity only, no load model).
-    Gains give omega_n = 100 rad/s, zeta = 1 on each joint's nominal inertia
-    (M11 ~ M22 ~ 0.2, M33 ~ 0.045 kg m^2): ``kp = M w^2``, ``kd = 2 zeta M w``. On the
-    nominal circle omega_n = 50 sags 13-15 mm, and omega_n = 150 with zeta = 1
-    diverges at T_s = 1 ms (the sampled derivative term), so 100 keeps a margin
-    (MODEL §10 found the same ordering).
-    """
-
-    name: str = "smc"
-    kind: str = "smc"
-    switching: str = "sign"  # sign (paper) | sat | tanh
-    lam: Vec3 = (30.0, 30.0, 30.0)  # [1/s] sliding surface slope Lambda
-    k: Vec3 = (1.0, 1.0, 1.0)  # [N m] switching gain K
-    eps: float = 0.05  # [rad/s] boundary layer width for sat and tanh
-    force_feedforward: str = "measured"  # measured (wrist sensor) | desired | none
-    kp: Vec3 = (2000.0, 2000.0, 450.0)  # [N m/rad] PD stiffness
-    kd: Vec3 = (40.0, 40.0, 9.0)  # [N m s/rad] PD damping
-
-    def __post_init__(self) -> None:
-        _choice(self, "controller", "kind", ("smc", "pd"))
-        _choice(self, "controller", "switching", ("sign", "sat", "tanh"))
-        _choice(self, "controller", "force_feedforward", ("measured", "desired", "none"))
-        for name in ("lam", "k", "kp", "kd"):
-            _vec3(self, name, "controller")
-        _positive(self, "controller", "lam", "eps")
-        _positive(self, "controller", "k", "kp", "kd", allow_zero=True)
 
 
 @dataclass(frozen=True)
@@ -318,6 +290,12 @@ class SimSettings:
         _vec3(self, "initial_offset", "sim")
 
 
+def _default_controller() -> Any:
+    from dualarm import controllers
+
+    return controllers.default()
+
+
 @dataclass(frozen=True)
 class Config:
     """A whole simulation: one option of every group."""
@@ -326,28 +304,64 @@ class Config:
     object: ObjectConfig = field(default_factory=ObjectConfig)
     payload: PayloadConfig = field(default_factory=PayloadConfig)
     path: PathConfig = field(default_factory=PathConfig)
-    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    controller: ControllerConfig = field(default_factory=_default_controller)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
     sim: SimSettings = field(default_factory=SimSettings)
 
     def replace(self, **groups: Any) -> Config:
-        """Return a copy with some fields of some groups changed.
+        """Return a copy with some fields of some groups changed, or some groups replaced.
 
         Parameters
         ----------
         **groups
-            ``group=dict(field=value, ...)`` or ``group=<dataclass instance>``.
+            ``group=dict(field=value, ...)``, ``group=<dataclass instance>``, or
+            ``group="<preset>"``: the option of ``conf/<group>/`` by that name, as the
+            command line composes it (``replace(controller="pd")``). A dict that changes a
+            group's ``kind`` and not its ``name`` names it by its kind; a controller of
+            another kind takes that kind's gains dataclass and defaults.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown group, an unknown key or a bad value, naming it.
 
         Examples
         --------
-        >>> cfg = Config().replace(controller=dict(kind="pd", name="pd"), sim=dict(duration=1.0))
+        >>> cfg = Config().replace(controller="pd", sim=dict(duration=1.0))
+        >>> cfg = Config().replace(path=dict(kind="square"))  # named "square"
         """
+        names = {f.name for f in dataclasses.fields(self)}
         changes = {}
         for group, value in groups.items():
+            if group not in names:
+                raise ConfigError(group, f"unknown group; known: {', '.join(sorted(names))}")
             current = getattr(self, group)
-            changes[group] = value if dataclasses.is_dataclass(value) else dataclasses.replace(current, **value)
+            if isinstance(value, str):
+                from dualarm.cli.compose import compose  # the presets are Hydra's YAML options
+
+                changes[group] = getattr(compose([f"{group}={value}"]), group)
+            elif dataclasses.is_dataclass(value):
+                changes[group] = value
+            elif isinstance(value, dict):
+                value = dict(value)
+                if "kind" in value and value["kind"] != current.kind and "name" not in value:
+                    value["name"] = value["kind"]
+                if group == "controller" and value.get("kind", current.kind) != current.kind:
+                    from dualarm import controllers
+
+                    changes[group] = controllers.build(value)
+                    continue
+                known = {f.name for f in dataclasses.fields(current)}
+                unknown = sorted(set(value) - known)
+                if unknown:
+                    raise ConfigError(f"{group}.{unknown[0]}", f"unknown key; known: {', '.join(sorted(known))}")
+                changes[group] = dataclasses.replace(current, **value)
+            else:
+                raise ConfigError(
+                    group, f"give a dict of fields, a {type(current).__name__}, or a preset name; got {value!r}"
+                )
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -369,6 +383,11 @@ class Config:
         for group, values in data.items():
             if group not in groups:
                 raise ConfigError(group, f"unknown group; known: {', '.join(groups)}")
+            if group == "controller":
+                from dualarm import controllers
+
+                kwargs[group] = controllers.build(values)
+                continue
             schema = type(getattr(cls(), group))
             known = {f.name for f in dataclasses.fields(schema)}
             unknown = set(values) - known

@@ -120,7 +120,7 @@ def atomic_file(path: str | Path) -> Iterator[Path]:
         raise
 
 
-#: Parquet settings of a time series: 96 float64 columns of smooth signals. Byte-stream-split
+#: Parquet settings of a time series: ~100 float64 columns of smooth signals. Byte-stream-split
 #: encoding with LZ4 makes the file 20 % smaller and the write 20 % faster than the default
 #: (dictionary encoding and snappy); no column statistics (a time series is always read whole).
 #: Measured on the default run: 2.7 MB in 10.7 ms against 3.4 MB in 13.2 ms. pyarrow, DuckDB

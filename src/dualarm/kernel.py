@@ -1,26 +1,39 @@
-"""The compiled step loop: both arms, the object, the contacts, the controller, RK4.
+"""The compiled step loop: both arms, the object, the frictional contacts, the control law, RK4.
 
 This is the only hot code in the package. Everything is scalar arithmetic on
 preallocated arrays so numba compiles it to tight machine code; with
 ``NUMBA_DISABLE_JIT=1`` the same functions run as plain Python for debugging.
 
-State vector x, shape (18,)::
+State vector x, shape (22,)::
 
     x[0:3]   q of arm 1 [rad]        x[3:6]   q of arm 2 [rad]
     x[6:9]   qd of arm 1 [rad/s]     x[9:12]  qd of arm 2 [rad/s]
     x[12:15] object position [m]     x[15:18] object velocity [m/s]
+    x[18:20] stretch (y, z) of contact 1's tangential spring [m]
+    x[20:22] stretch (y, z) of contact 2's tangential spring [m]
 
 Contacts (MODEL §3): penetration ``d1 = (p_e1 - f1).x``, ``d2 = (f2 - p_e2).x`` with the
-faces ``f1,2 = p_o -/+ (L/2) x``. Normal force ``max(0, k_e d + c_e dd)`` while d > 0;
-tangential spring and damper (k_t, c_t) between end-effector and face in y, z while
-d > 0. ``F_i`` is the force arm i applies to the object; the arm feels ``-J^T F_i``.
+faces ``f1,2 = p_o -/+ (L/2) x``. Normal force ``max(0, k_e d + c_e dd)`` while d > 0.
+
+Friction: each contact is an elasto-plastic spring-anchor element (a Prandtl element, the
+single-state elasto-plastic model of Dupont, Hayward, Armstrong and Altpeter, "Single
+state elastoplastic friction models", IEEE TAC 47(5), 2002, with an elastic-perfectly
+plastic law; integrated by return mapping, Simo and Hughes, *Computational Inelasticity*,
+1998, §1.4). The tangential spring (k_t, c_t) acts between the end-effector and an anchor
+on the object's face; its stretch z moves with the relative tangential velocity (dz/dt =
+v_e - v_o in y, z). The tangential force ``F_t = k_t z + c_t v`` is limited to the Coulomb
+cone ``|F_t| <= mu F_n``; at the start of every RK4 substep an elastic force outside the
+cone is brought back onto it by moving the anchor (``z <- z mu F_n / (k_t |z|)``): the
+contact slides, and that anchor motion is its slip, along which friction dissipates
+``mu F_n |dz|`` (never negative). With F_n = 0 there is no tangential force at all. With a
+large mu the element never slides and is the firm grasp spring of MODEL §3.
 
 Kernel parameter vectors (packed by :mod:`dualarm.simulation`):
 
 - ``P``, ``Ph``: plant and controller arm parameters (see :func:`dualarm.model.arm.arm_params`).
-- ``W``: ``[bx1, bx2, L, k_e, c_e, k_t, c_t, B1, B2, B3]``: base x positions [m],
-  object length [m], contact gains, plant joint friction [N m s/rad].
-- ``K``: controller, see the ``K_*`` indices below.
+- ``W``: see the ``W_*`` indices: base x positions [m], object length [m], contact gains,
+  plant joint friction [N m s/rad], mu [-], contact on/off, slip limit [m].
+- the control law and its gains (a :mod:`dualarm.controllers` unit), and ``S``, the sensor.
 """
 
 from __future__ import annotations
@@ -30,27 +43,51 @@ import math
 import numpy as np
 from numba import njit
 
+from dualarm.model import arm as _arm_module
 from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _jdot_qd, _mass, _solve_m, _trig
+from dualarm.model.cache import drop_if_stale
+
+
+def _probe() -> None:
+    """Locates this module's numba cache (:func:`dualarm.model.cache.drop_if_stale`)."""
+
+
+drop_if_stale(_probe, [_arm_module.__file__])
+
+# State
+N_X = 22
+X_Z = 18  # first stretch entry (contact 1: 18, 19; contact 2: 20, 21)
 
 # W indices
-W_BX1, W_BX2, W_LEN, W_KE, W_CE, W_KT, W_CT, W_B1, W_B2, W_B3 = range(10)
-N_W = 10
-
-# Controller vector K indices
-K_KIND = 0  # 0 = SMC, 1 = PD
-K_SWITCH = 1  # 0 = sign, 1 = sat, 2 = tanh
-K_LAM = 2  # 3 entries
-K_GAIN = 5  # 3 entries (SMC switching gain)
-K_EPS = 8
-K_FF = 9  # 0 = measured force, 1 = desired force, 2 = none
-K_KP = 10  # 3 entries
-K_KD = 13  # 3 entries
-N_K = 16
+W_BX1, W_BX2, W_LEN, W_KE, W_CE, W_KT, W_CT, W_B1, W_B2, W_B3, W_MU, W_CONTACT, W_SLIP = range(13)
+N_W = 13
 
 # Sensor vector S indices
 S_VEL = 0  # 0 = ideal velocity, 1 = filtered difference
 S_ALPHA = 1  # low-pass coefficient per control period
 N_S = 2
+
+# Force feed-forward codes (dualarm.controllers.FEEDFORWARD)
+FF_MEASURED, FF_DESIRED, FF_NONE = 0, 1, 2
+
+# The state the loop carries from one chunk to the next besides x, shape (N_AUX,):
+A_FILT = 0  # 12: estimated joint rates (6), then the last measured angles (6)
+A_SLIP = 12  # 2: accumulated slip of contact 1, 2 [m]
+A_WSLIP = 14  # 2: energy dissipated by sliding at contact 1, 2 [J]
+A_SLID = 16  # 2: 1 if the contact slid during the current control period
+N_AUX = 18
+
+# Per-arm block of the kinematics cache filled by kin(), shape (2 * KC,)
+KC = 30
+K_TRIG = 0  # 8: s1 c1 s2 c2 s3 c3 s23 c23
+K_J = 8  # 9: Jacobian, row-major
+K_P = 17  # 3: end-effector position, world frame [m]
+K_V = 20  # 3: end-effector velocity [m/s]
+K_F = 23  # 3: force the arm applies to the object [N]
+K_D = 26  # penetration [m]
+K_FN = 27  # normal force [N]
+K_FE = 28  # elastic tangential force k_t |z| [N]
+K_FT = 29  # tangential force |F_t| applied (on or inside the cone) [N]
 
 # Status codes returned by run()
 OK = 0
@@ -58,6 +95,8 @@ LOST_CONTACT_1 = 1
 LOST_CONTACT_2 = 2
 NONFINITE = 3
 CROSSED = 4  # d1 + d2 >= L: the end-effectors have passed through the object
+SLIPPED_1 = 5  # the accumulated slip of contact 1 passed the slip limit
+SLIPPED_2 = 6
 
 # Columns written by run(), one row per control step: the package-wide column scheme
 # (dualarm.simulation.COLUMNS). The kernel copies each step's reference into the row and
@@ -83,124 +122,153 @@ COLUMNS = (
     + [f"ee{i}_{c}_ref" for i in (1, 2) for c in "xyz"]
     + [f"obj_{c}_ref" for c in "xyz"]
     + [f"e{ij}" for ij in _IJ]
+    + ["slip1", "slip2", "sliding1", "sliding2", "margin1", "margin2", "wslip1", "wslip2"]
 )
-C_T = 0
-C_Q = 1
-C_QD = 7
-C_QM = 13
-C_QDM = 19
-C_TAU = 25
-C_S = 31
-C_EE = 37
-C_OBJ = 43
-C_OBJV = 46
-C_F = 49
-C_DELTA = 55
-C_MU = 57
-C_MASS = 59
-C_FEXT = 60
-C_QREF = 63
-C_QDREF = 69
-C_QDDREF = 75
-C_EEREF = 81
-C_OBJREF = 87
-C_E = 90
-N_COLS = 96
-assert len(COLUMNS) == N_COLS
+C_T = COLUMNS.index("t")
+C_Q = COLUMNS.index("q11")
+C_QD = COLUMNS.index("qd11")
+C_QM = COLUMNS.index("q11_meas")
+C_QDM = COLUMNS.index("qd11_meas")
+C_TAU = COLUMNS.index("tau11")
+C_S = COLUMNS.index("s11")
+C_EE = COLUMNS.index("ee1_x")
+C_OBJ = COLUMNS.index("obj_x")
+C_OBJV = COLUMNS.index("obj_vx")
+C_F = COLUMNS.index("f1_n")
+C_DELTA = COLUMNS.index("delta1")
+C_MU = COLUMNS.index("mu1")
+C_MASS = COLUMNS.index("obj_mass")
+C_FEXT = COLUMNS.index("fext_x")
+C_QREF = COLUMNS.index("q11_ref")
+C_QDREF = COLUMNS.index("qd11_ref")
+C_QDDREF = COLUMNS.index("qdd11_ref")
+C_EEREF = COLUMNS.index("ee1_x_ref")
+C_OBJREF = COLUMNS.index("obj_x_ref")
+C_E = COLUMNS.index("e11")
+C_SLIP = COLUMNS.index("slip1")
+C_SLIDING = COLUMNS.index("sliding1")
+C_MARGIN = COLUMNS.index("margin1")
+C_WSLIP = COLUMNS.index("wslip1")
+N_COLS = len(COLUMNS)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _contact(W, ex, ey, ez, evx, evy, evz, ox, oy, oz, ovx, ovy, ovz, side):
-    """Force (Fx, Fy, Fz) that an end-effector applies to the object, and d.
-
-    ``side`` is -1 for arm 1 (presses face 1 from -x) and +1 for arm 2.
-    Returns (Fx, Fy, Fz, delta, normal_force).
-    """
+def _arm_kin(P, W, x, arm, kc):
+    """Trig, Jacobian, end-effector position and velocity of one arm, then its contact force."""
+    i = 3 * arm
+    o = KC * arm
+    s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
+    kc[o] = s1
+    kc[o + 1] = c1
+    kc[o + 2] = s2
+    kc[o + 3] = c2
+    kc[o + 4] = s3
+    kc[o + 5] = c3
+    kc[o + 6] = s23
+    kc[o + 7] = c23
+    px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
+    j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+    kc[o + K_J] = j00
+    kc[o + K_J + 1] = j01
+    kc[o + K_J + 2] = j02
+    kc[o + K_J + 3] = j10
+    kc[o + K_J + 4] = j11
+    kc[o + K_J + 5] = j12
+    kc[o + K_J + 6] = j20
+    kc[o + K_J + 7] = j21
+    kc[o + K_J + 8] = j22
+    w1 = x[6 + i]
+    w2 = x[7 + i]
+    w3 = x[8 + i]
+    vx = j00 * w1 + j01 * w2 + j02 * w3
+    vy = j10 * w1 + j11 * w2 + j12 * w3
+    vz = j20 * w1 + j21 * w2 + j22 * w3
+    px += W[W_BX1 + arm]
+    kc[o + K_P] = px
+    kc[o + K_P + 1] = py
+    kc[o + K_P + 2] = pz
+    kc[o + K_V] = vx
+    kc[o + K_V + 1] = vy
+    kc[o + K_V + 2] = vz
+    # The contact of this arm with its face of the object (arm 1 presses face 1 from -x).
     half = 0.5 * W[W_LEN]
-    if side < 0:
-        d = ex - (ox - half)
-        dd = evx - ovx
+    if arm == 0:
+        d = px - (x[12] - half)
+        dd = vx - x[15]
     else:
-        d = (ox + half) - ex
-        dd = ovx - evx
-    if d <= 0.0:
-        return 0.0, 0.0, 0.0, d, 0.0
+        d = (x[12] + half) - px
+        dd = x[15] - vx
+    zy = x[X_Z + 2 * arm]
+    zz = x[X_Z + 2 * arm + 1]
+    kt = W[W_KT]
+    kc[o + K_D] = d
+    kc[o + K_FE] = kt * math.sqrt(zy * zy + zz * zz)
+    if W[W_CONTACT] == 0.0 or d <= 0.0:
+        kc[o + K_F] = 0.0
+        kc[o + K_F + 1] = 0.0
+        kc[o + K_F + 2] = 0.0
+        kc[o + K_FN] = 0.0
+        kc[o + K_FT] = 0.0
+        return
     fn = W[W_KE] * d + W[W_CE] * dd
     if fn < 0.0:
         fn = 0.0
-    fy = W[W_KT] * (ey - oy) + W[W_CT] * (evy - ovy)
-    fz = W[W_KT] * (ez - oz) + W[W_CT] * (evz - ovz)
-    return -side * fn, fy, fz, d, fn
+    ty = kt * zy + W[W_CT] * (vy - x[16])
+    tz = kt * zz + W[W_CT] * (vz - x[17])
+    ft = math.sqrt(ty * ty + tz * tz)
+    cap = W[W_MU] * fn
+    if ft > cap:  # outside the cone: the force is on the cone (the contact slides)
+        scale = cap / ft
+        ty *= scale
+        tz *= scale
+        ft = cap
+    kc[o + K_F] = fn if arm == 0 else -fn
+    kc[o + K_F + 1] = ty
+    kc[o + K_F + 2] = tz
+    kc[o + K_FN] = fn
+    kc[o + K_FT] = ft
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def rhs(P, W, x, tau, m_obj, fext, dx):
-    """Time derivative of the state.
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def kin(P, W, x, kc):
+    """Kinematics and contact forces of both arms at state x into the cache ``kc`` (60,)."""
+    _arm_kin(P, W, x, 0, kc)
+    _arm_kin(P, W, x, 1, kc)
 
-    Parameters
-    ----------
-    P : ndarray, shape (8,)
-        Plant arm parameters.
-    W : ndarray, shape (10,)
-        Bases, object and contact parameters, plant friction.
-    x : ndarray, shape (18,)
-        State.
-    tau : ndarray, shape (6,)
-        Joint torques [N m] of arm 1 then arm 2 (held over the control period).
-    m_obj : float
-        Object mass [kg].
-    fext : ndarray, shape (3,)
-        External force on the object [N].
-    dx : ndarray, shape (18,)
-        Output: dx/dt.
 
-    Returns
-    -------
-    d1, d2 : float
-        Penetration of contacts 1 and 2 at x [m].
-    """
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def dyn(P, W, x, tau, m_obj, fext, kc, dx):
+    """Time derivative of the state, from ``kc`` (:func:`kin` of the same x)."""
     g = P[7]
-    ox = x[12]
-    oy = x[13]
-    oz = x[14]
-    ovx = x[15]
-    ovy = x[16]
-    ovz = x[17]
-    d1 = 0.0
-    d2 = 0.0
     fox = fext[0]
     foy = fext[1]
     foz = fext[2] - m_obj * g
     for arm in range(2):
         i = 3 * arm
-        q1 = x[i]
-        q2 = x[i + 1]
-        q3 = x[i + 2]
-        w1 = x[6 + i]
-        w2 = x[7 + i]
-        w3 = x[8 + i]
-        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(q1, q2, q3)
-        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
-        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
-        vx = j00 * w1 + j01 * w2 + j02 * w3
-        vy = j10 * w1 + j11 * w2 + j12 * w3
-        vz = j20 * w1 + j21 * w2 + j22 * w3
-        side = -1.0 if arm == 0 else 1.0
-        fx, fy, fz, d, fn = _contact(W, px + W[W_BX1 + arm], py, pz, vx, vy, vz, ox, oy, oz, ovx, ovy, ovz, side)
-        if arm == 0:
-            d1 = d
-        else:
-            d2 = d
+        o = KC * arm
+        c2 = kc[o + 3]
+        s2 = kc[o + 2]
+        s3 = kc[o + 4]
+        c3 = kc[o + 5]
+        s23 = kc[o + 6]
+        c23 = kc[o + 7]
+        fx = kc[o + K_F]
+        fy = kc[o + K_F + 1]
+        fz = kc[o + K_F + 2]
         fox += fx
         foy += fy
         foz += fz
+        w1 = x[6 + i]
+        w2 = x[7 + i]
+        w3 = x[8 + i]
         m11, m22, m23, m33 = _mass(P, c2, c3, c23)
         cv1, cv2, cv3 = _cmul(P, s2, c2, s3, s23, c23, w1, w2, w3, w1, w2, w3)
         g1, g2, g3 = _grav(P, c2, c23)
-        # tau - C qd - G - B qd - J^T F
-        b1 = tau[i] - cv1 - g1 - W[W_B1] * w1 - (j00 * fx + j10 * fy + j20 * fz)
-        b2 = tau[i + 1] - cv2 - g2 - W[W_B2] * w2 - (j01 * fx + j11 * fy + j21 * fz)
-        b3 = tau[i + 2] - cv3 - g3 - W[W_B3] * w3 - (j02 * fx + j12 * fy + j22 * fz)
+        j = o + K_J
+        # tau - C qd - G - B qd - J^T F (the object pushes back on the arm with -F)
+        b1 = tau[i] - cv1 - g1 - W[W_B1] * w1 - (kc[j] * fx + kc[j + 3] * fy + kc[j + 6] * fz)
+        b2 = tau[i + 1] - cv2 - g2 - W[W_B2] * w2 - (kc[j + 1] * fx + kc[j + 4] * fy + kc[j + 7] * fz)
+        b3 = tau[i + 2] - cv3 - g3 - W[W_B3] * w3 - (kc[j + 2] * fx + kc[j + 5] * fy + kc[j + 8] * fz)
         a1, a2, a3 = _solve_m(m11, m22, m23, m33, b1, b2, b3)
         dx[i] = w1
         dx[i + 1] = w2
@@ -208,13 +276,47 @@ def rhs(P, W, x, tau, m_obj, fext, dx):
         dx[6 + i] = a1
         dx[7 + i] = a2
         dx[8 + i] = a3
-    dx[12] = ovx
-    dx[13] = ovy
-    dx[14] = ovz
+        # the tangential spring stretches with the relative tangential velocity
+        dx[X_Z + 2 * arm] = kc[o + K_V + 1] - x[16]
+        dx[X_Z + 2 * arm + 1] = kc[o + K_V + 2] - x[17]
+    dx[12] = x[15]
+    dx[13] = x[16]
+    dx[14] = x[17]
     dx[15] = fox / m_obj
     dx[16] = foy / m_obj
     dx[17] = foz / m_obj
-    return d1, d2
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def rhs(P, W, x, tau, m_obj, fext, dx):
+    """Time derivative of the state (the plant, MODEL §2-3).
+
+    Parameters
+    ----------
+    P : ndarray, shape (8,)
+        Plant arm parameters.
+    W : ndarray, shape (13,)
+        Bases, object and contact parameters, plant friction, mu, contact flag, slip limit.
+    x : ndarray, shape (22,)
+        State.
+    tau : ndarray, shape (6,)
+        Joint torques [N m] of arm 1 then arm 2 (held over the control period).
+    m_obj : float
+        Object mass [kg].
+    fext : ndarray, shape (3,)
+        External force on the object [N].
+    dx : ndarray, shape (22,)
+        Output: dx/dt.
+
+    Returns
+    -------
+    d1, d2 : float
+        Penetration of contacts 1 and 2 at x [m].
+    """
+    kc = np.empty(2 * KC)
+    kin(P, W, x, kc)
+    dyn(P, W, x, tau, m_obj, fext, kc, dx)
+    return kc[K_D], kc[KC + K_D]
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -225,169 +327,103 @@ def contacts(P, W, x, out):
     (Fx, Fy, Fz) [N] that arm i applies to the object, the penetration d [m] and the
     normal force Fn [N]; then both end-effector positions [m] in ``out[10:16]``.
     """
+    kc = np.empty(2 * KC)
+    kin(P, W, x, kc)
     for arm in range(2):
-        i = 3 * arm
-        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
-        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
-        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
-        w1 = x[6 + i]
-        w2 = x[7 + i]
-        w3 = x[8 + i]
-        vx = j00 * w1 + j01 * w2 + j02 * w3
-        vy = j10 * w1 + j11 * w2 + j12 * w3
-        vz = j20 * w1 + j21 * w2 + j22 * w3
-        side = -1.0 if arm == 0 else 1.0
-        px += W[W_BX1 + arm]
-        fx, fy, fz, d, fn = _contact(W, px, py, pz, vx, vy, vz, x[12], x[13], x[14], x[15], x[16], x[17], side)
-        o = 5 * arm
-        out[o] = fx
-        out[o + 1] = fy
-        out[o + 2] = fz
-        out[o + 3] = d
-        out[o + 4] = fn
-        out[10 + i] = px
-        out[11 + i] = py
-        out[12 + i] = pz
+        o = KC * arm
+        for c in range(3):
+            out[5 * arm + c] = kc[o + K_F + c]
+            out[10 + 3 * arm + c] = kc[o + K_P + c]
+        out[5 * arm + 3] = kc[o + K_D]
+        out[5 * arm + 4] = kc[o + K_FN]
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _phi(kind, s, eps):
-    if kind == 0:
-        if s > 0.0:
-            return 1.0
-        if s < 0.0:
-            return -1.0
-        return 0.0
-    if kind == 1:
-        v = s / eps
-        if v > 1.0:
-            return 1.0
-        if v < -1.0:
-            return -1.0
-        return v
-    return math.tanh(s / eps)
+def project(W, x, kc, aux):
+    """Return mapping: bring each elastic tangential force outside the cone back onto it.
 
-
-@njit(cache=True, fastmath=FASTMATH)
-def control(Ph, K, qm, qdm, qr, qdr, qddr, fhat, tau, sv):
-    """Joint torques of both arms from measurements and the reference (MODEL §5).
-
-    Parameters
-    ----------
-    Ph : ndarray, shape (8,)
-        The controller's model of the arm.
-    K : ndarray, shape (16,)
-        Controller parameters.
-    qm, qdm : ndarray, shape (6,)
-        Measured joint angles [rad] and rates [rad/s].
-    qr, qdr, qddr : ndarray, shape (6,)
-        Reference angles, rates and accelerations.
-    fhat : ndarray, shape (6,)
-        Force feed-forward: force [N] that each arm should apply to the object.
-    tau : ndarray, shape (6,)
-        Output torques [N m].
-    sv : ndarray, shape (6,)
-        Output sliding variable s = lam e + de [rad/s] (also written for PD).
+    The anchor moves by the excess stretch, which is the contact's slip; friction
+    dissipates ``mu F_n`` times it. Uses the normal forces of ``kc`` (:func:`kin` of x).
     """
+    kt = W[W_KT]
     for arm in range(2):
-        i = 3 * arm
-        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(qm[i], qm[i + 1], qm[i + 2])
-        g1, g2, g3 = _grav(Ph, c2, c23)
-        e1 = qr[i] - qm[i]
-        e2 = qr[i + 1] - qm[i + 1]
-        e3 = qr[i + 2] - qm[i + 2]
-        de1 = qdr[i] - qdm[i]
-        de2 = qdr[i + 1] - qdm[i + 1]
-        de3 = qdr[i + 2] - qdm[i + 2]
-        l1 = K[K_LAM]
-        l2 = K[K_LAM + 1]
-        l3 = K[K_LAM + 2]
-        sv[i] = l1 * e1 + de1
-        sv[i + 1] = l2 * e2 + de2
-        sv[i + 2] = l3 * e3 + de3
-        if K[K_KIND] == 1.0:
-            tau[i] = K[K_KP] * e1 + K[K_KD] * de1 + g1
-            tau[i + 1] = K[K_KP + 1] * e2 + K[K_KD + 1] * de2 + g2
-            tau[i + 2] = K[K_KP + 2] * e3 + K[K_KD + 2] * de3 + g3
-            continue
-        vr1 = qdr[i] + l1 * e1
-        vr2 = qdr[i + 1] + l2 * e2
-        vr3 = qdr[i + 2] + l3 * e3
-        ar1 = qddr[i] + l1 * de1
-        ar2 = qddr[i + 1] + l2 * de2
-        ar3 = qddr[i + 2] + l3 * de3
-        m11, m22, m23, m33 = _mass(Ph, c2, c3, c23)
-        cv1, cv2, cv3 = _cmul(Ph, s2, c2, s3, s23, c23, qdm[i], qdm[i + 1], qdm[i + 2], vr1, vr2, vr3)
-        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(Ph, s1, c1, s2, c2, s23, c23)
-        fx = fhat[i]
-        fy = fhat[i + 1]
-        fz = fhat[i + 2]
-        kind = int(K[K_SWITCH])
-        eps = K[K_EPS]
-        tau[i] = m11 * ar1 + cv1 + g1 + (j00 * fx + j10 * fy + j20 * fz) + K[K_GAIN] * _phi(kind, sv[i], eps)
-        tau[i + 1] = (
-            m22 * ar2
-            + m23 * ar3
-            + cv2
-            + g2
-            + (j01 * fx + j11 * fy + j21 * fz)
-            + K[K_GAIN + 1] * _phi(kind, sv[i + 1], eps)
-        )
-        tau[i + 2] = (
-            m23 * ar2
-            + m33 * ar3
-            + cv3
-            + g3
-            + (j02 * fx + j12 * fy + j22 * fz)
-            + K[K_GAIN + 2] * _phi(kind, sv[i + 2], eps)
-        )
+        o = KC * arm
+        fe = kc[o + K_FE]
+        cap = W[W_MU] * kc[o + K_FN] if W[W_CONTACT] != 0.0 else fe
+        if fe > cap:
+            zy = x[X_Z + 2 * arm]
+            zz = x[X_Z + 2 * arm + 1]
+            ratio = cap / fe
+            slip = (1.0 - ratio) * fe / kt  # |z| (1 - ratio)
+            x[X_Z + 2 * arm] = zy * ratio
+            x[X_Z + 2 * arm + 1] = zz * ratio
+            kc[o + K_FE] = cap
+            aux[A_SLIP + arm] += slip
+            aux[A_WSLIP + arm] += cap * slip
+            aux[A_SLID + arm] = 1.0
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def rk4_step(P, W, x, tau, m_obj, fext, h, k1, k2, k3, k4, xt):
+def rk4_step(P, W, x, tau, m_obj, fext, h, kc, aux, have_kin, k1, k2, k3, k4, xt):
     """Advance x in place by one RK4 step of length h [s] with held torque.
 
-    Returns the penetrations (d1, d2) [m] at the step's starting state.
+    The contacts first slide back onto their friction cones (:func:`project`). ``kc``
+    holds :func:`kin` of x when ``have_kin`` (the control step's start), else it is
+    computed here. Returns the penetrations (d1, d2) [m] at the step's starting state.
     """
     n = x.shape[0]
-    d1, d2 = rhs(P, W, x, tau, m_obj, fext, k1)
+    if not have_kin:
+        kin(P, W, x, kc)
+    project(W, x, kc, aux)
+    d1 = kc[K_D]
+    d2 = kc[KC + K_D]
+    dyn(P, W, x, tau, m_obj, fext, kc, k1)
     for j in range(n):
         xt[j] = x[j] + 0.5 * h * k1[j]
-    rhs(P, W, xt, tau, m_obj, fext, k2)
+    kin(P, W, xt, kc)
+    dyn(P, W, xt, tau, m_obj, fext, kc, k2)
     for j in range(n):
         xt[j] = x[j] + 0.5 * h * k2[j]
-    rhs(P, W, xt, tau, m_obj, fext, k3)
+    kin(P, W, xt, kc)
+    dyn(P, W, xt, tau, m_obj, fext, kc, k3)
     for j in range(n):
         xt[j] = x[j] + h * k3[j]
-    rhs(P, W, xt, tau, m_obj, fext, k4)
+    kin(P, W, xt, kc)
+    dyn(P, W, xt, tau, m_obj, fext, kc, k4)
     for j in range(n):
         x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return d1, d2
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fdes, noise, m_obj, fext, dt, nsub, out):
+def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, eeref, objref, fdes, noise, m_obj,
+        fext, dt, nsub, out):  # fmt: skip
     """Simulate control steps k0 .. k1-1; write one row per step into ``out``.
 
-    The run can be split into chunks (for live streaming): ``x`` and ``filt`` carry
-    the state from one call to the next, so calling ``run`` on [0, a) then [a, n)
+    The run can be split into chunks (for live streaming): ``x``, ``aux`` and ``cstate``
+    carry the state from one call to the next, so calling ``run`` on [0, a) then [a, n)
     gives bit-identical rows to one call on [0, n).
 
     Parameters
     ----------
     P, Ph : ndarray, shape (8,)
         Plant and controller arm parameters.
-    W : ndarray, shape (10,)
-        Bases, object, contacts, plant friction.
-    K : ndarray, shape (16,)
-        Controller parameters.
+    W : ndarray, shape (13,)
+        Bases, object, contacts, plant friction, mu, contact flag, slip limit.
+    law : cfunc
+        The control law (:data:`dualarm.controllers.law.LAW_SIG`).
+    G : ndarray
+        The law's gains.
+    cstate : ndarray
+        The law's own state (zeros at k0 = 0); updated in place.
+    ff : int
+        Force feed-forward: FF_MEASURED, FF_DESIRED or FF_NONE.
     S : ndarray, shape (2,)
         Sensor parameters.
-    x : ndarray, shape (18,)
+    x : ndarray, shape (22,)
         State at step k0; advanced in place to step k1.
-    filt : ndarray, shape (12,)
-        Velocity-estimator state: estimated rates (6) then last measured angles (6);
-        updated in place. Zeros at k0 = 0.
+    aux : ndarray, shape (18,)
+        Velocity estimator, slip and dissipation (see the ``A_*`` indices); zeros at k0 = 0.
     k0, k1 : int
         First step and one past the last step of this chunk.
     qref, qdref, qddref : ndarray, shape (n, 6)
@@ -397,7 +433,7 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fde
     objref : ndarray, shape (n, 3)
         Object path [m] (copied into the rows).
     fdes : ndarray, shape (n, 6)
-        Desired force of each arm on the object [N] (used with ``K_FF = 1``).
+        Desired force of each arm on the object [N] (used with ``ff = FF_DESIRED``).
     noise : ndarray, shape (n, 6)
         Additive angle noise [rad] at each control instant.
     m_obj : ndarray, shape (n,)
@@ -408,71 +444,76 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fde
         Control period [s].
     nsub : int
         RK4 substeps per control period.
-    out : ndarray, shape (n, 96)
-        Output rows, columns as :data:`COLUMNS` (references and errors included).
+    out : ndarray, shape (n, N_COLS)
+        Output rows, columns as :data:`COLUMNS` (references, errors and friction included).
 
     Returns
     -------
     status : int
-        OK, LOST_CONTACT_1, LOST_CONTACT_2, NONFINITE or CROSSED.
+        OK, LOST_CONTACT_1, LOST_CONTACT_2, NONFINITE, CROSSED, SLIPPED_1 or SLIPPED_2.
     rows : int
         Rows written so far in total (k1 unless the run failed).
     t_fail : float
         Time [s] of the failure (the RK4 substep where it was detected), or -1.
     """
     n = qref.shape[0]
-    k1s = np.empty(18)
-    k2s = np.empty(18)
-    k3s = np.empty(18)
-    k4s = np.empty(18)
-    xt = np.empty(18)
+    nx = x.shape[0]
+    k1s = np.empty(nx)
+    k2s = np.empty(nx)
+    k3s = np.empty(nx)
+    k4s = np.empty(nx)
+    xt = np.empty(nx)
+    kc = np.empty(2 * KC)
     tau = np.zeros(6)
     sv = np.zeros(6)
     qm = np.empty(6)
+    qdm = np.empty(6)
     fhat = np.zeros(6)
-    cs = np.empty(16)
     fe = np.empty(3)
     h = dt / nsub
     ideal = S[S_VEL] == 0.0
     alpha = S[S_ALPHA]
-    ff = int(K[K_FF])
+    contact = W[W_CONTACT] != 0.0
     for k in range(k0, k1):
         t = k * dt
-        contacts(P, W, x, cs)
+        kin(P, W, x, kc)
         if k > 0:
-            # state at the end of the previous period: check the grasp and finiteness
-            for j in range(18):
+            # state at the end of the previous period: check finiteness, the grasp, the slip
+            for j in range(nx):
                 if not math.isfinite(x[j]):
                     return NONFINITE, k, t
-            if cs[3] <= 0.0:
-                return LOST_CONTACT_1, k, t
-            if cs[8] <= 0.0:
-                return LOST_CONTACT_2, k, t
-            if cs[3] + cs[8] >= W[W_LEN]:
-                return CROSSED, k, t
+            if contact:
+                if kc[K_D] <= 0.0:
+                    return LOST_CONTACT_1, k, t
+                if kc[KC + K_D] <= 0.0:
+                    return LOST_CONTACT_2, k, t
+                if kc[K_D] + kc[KC + K_D] >= W[W_LEN]:
+                    return CROSSED, k, t
+                if aux[A_SLIP] > W[W_SLIP]:
+                    return SLIPPED_1, k, t
+                if aux[A_SLIP + 1] > W[W_SLIP]:
+                    return SLIPPED_2, k, t
         # measurement
         for j in range(6):
             qm[j] = x[j] + noise[k, j]
         if ideal:
             for j in range(6):
-                filt[j] = x[6 + j]
+                aux[A_FILT + j] = x[6 + j]
         elif k > 0:
             for j in range(6):
-                raw = (qm[j] - filt[6 + j]) / dt
-                filt[j] += alpha * (raw - filt[j])
+                raw = (qm[j] - aux[A_FILT + 6 + j]) / dt
+                aux[A_FILT + j] += alpha * (raw - aux[A_FILT + j])
         for j in range(6):
-            filt[6 + j] = qm[j]
-        if ff == 0:
-            fhat[0] = cs[0]
-            fhat[1] = cs[1]
-            fhat[2] = cs[2]
-            fhat[3] = cs[5]
-            fhat[4] = cs[6]
-            fhat[5] = cs[7]
-        elif ff == 1:
+            aux[A_FILT + 6 + j] = qm[j]
+            qdm[j] = aux[A_FILT + j]
+        if ff == FF_MEASURED:
+            for c in range(3):
+                fhat[c] = kc[K_F + c]
+                fhat[3 + c] = kc[KC + K_F + c]
+        elif ff == FF_DESIRED:
             for j in range(6):
                 fhat[j] = fdes[k, j]
-        control(Ph, K, qm, filt[:6], qref[k], qdref[k], qddref[k], fhat, tau, sv)
+        law(Ph, G, qm, qdm, qref[k], qdref[k], qddref[k], fhat, cstate, dt, tau, sv)
         # record
         row = out[k]
         row[C_T] = t
@@ -480,10 +521,9 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fde
             row[C_Q + j] = x[j]
             row[C_QD + j] = x[6 + j]
             row[C_QM + j] = qm[j]
-            row[C_QDM + j] = filt[j]
+            row[C_QDM + j] = qdm[j]
             row[C_TAU + j] = tau[j]
             row[C_S + j] = sv[j]
-            row[C_EE + j] = cs[10 + j]
             row[C_QREF + j] = qref[k, j]
             row[C_QDREF + j] = qdref[k, j]
             row[C_QDDREF + j] = qddref[k, j]
@@ -495,13 +535,21 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fde
             row[C_FEXT + j] = fext[k, j]
             row[C_OBJREF + j] = objref[k, j]
         for arm in range(2):
-            fn = cs[5 * arm + 4]
+            o = KC * arm
+            for c in range(3):
+                row[C_EE + 3 * arm + c] = kc[o + K_P + c]
+            fn = kc[o + K_FN]
+            ft = kc[o + K_FT]
             row[C_F + 3 * arm] = fn
-            row[C_F + 3 * arm + 1] = cs[5 * arm + 1]
-            row[C_F + 3 * arm + 2] = cs[5 * arm + 2]
-            row[C_DELTA + arm] = cs[5 * arm + 3]
-            ft = math.sqrt(cs[5 * arm + 1] ** 2 + cs[5 * arm + 2] ** 2)
+            row[C_F + 3 * arm + 1] = kc[o + K_F + 1]
+            row[C_F + 3 * arm + 2] = kc[o + K_F + 2]
+            row[C_DELTA + arm] = kc[o + K_D]
             row[C_MU + arm] = ft / fn if fn > 0.0 else (math.inf if ft > 0.0 else 0.0)
+            row[C_SLIP + arm] = aux[A_SLIP + arm]
+            row[C_SLIDING + arm] = aux[A_SLID + arm]
+            row[C_MARGIN + arm] = W[W_MU] * fn - ft
+            row[C_WSLIP + arm] = aux[A_WSLIP + arm]
+            aux[A_SLID + arm] = 0.0
         row[C_MASS] = m_obj[k]
         if k == n - 1:
             break
@@ -509,8 +557,8 @@ def run(P, Ph, W, K, S, x, filt, k0, k1, qref, qdref, qddref, eeref, objref, fde
         for j in range(3):
             fe[j] = fext[k, j]
         for sub in range(nsub):
-            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, k1s, k2s, k3s, k4s, xt)
-            if sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
+            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, kc, aux, sub == 0, k1s, k2s, k3s, k4s, xt)
+            if contact and sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
                 # the grasp was lost at the start of this substep
                 code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)
                 return code, k + 1, t + sub * h
@@ -627,37 +675,3 @@ def reference_joints(P, bx, elbow, pe, pv, pa, sing_tol, q, qd, qdd):
             qdd[k, o + 1] = i10 * ax + i11 * ay + i12 * az
             qdd[k, o + 2] = i20 * ax + i21 * ay + i22 * az
     return REF_OK, 0, 0
-
-
-def _flush_stale_caches() -> None:
-    """Drop the on-disk numba cache of these kernels when ``model/arm.py`` changed.
-
-    numba keys each cached function on its own file only. The kernels here inline the
-    scalar arm functions of ``model/arm.py``, so an edit there would otherwise leave
-    the cached kernels running the old physics. This uses numba's private ``_cache``
-    attribute; if it is absent, nothing happens (a fresh clone has no stale cache).
-    """
-    import hashlib
-    from pathlib import Path
-
-    from dualarm.model import arm as _arm
-
-    digest = hashlib.sha256(Path(_arm.__file__).read_bytes()).hexdigest()
-    for f in (rhs, contacts, control, rk4_step, run, reference_joints):
-        cache_dir = getattr(getattr(f, "_cache", None), "_cache_path", None)
-        if not cache_dir:
-            continue
-        stamp = Path(cache_dir) / f"{f.__name__}.arm_sha256"
-        try:
-            if stamp.read_text() == digest:
-                continue
-        except OSError:
-            pass
-        f._cache.flush()
-        try:
-            stamp.write_text(digest)
-        except OSError:
-            pass
-
-
-_flush_stale_caches()

@@ -20,8 +20,13 @@ Names and units of the metrics (``ij`` = arm i, joint j, e.g. ``ise11``):
 - ``effort`` [N^2 m^2 s]: integral of ``|tau|^2``.
 - ``mu_req_max`` [-], ``fn_min_N`` [N], ``force_dropouts`` (control instants with
   penetration but zero normal force), ``lost_contact`` (bool: the object was dropped).
+- ``slip{i}_mm`` [mm]: slip accumulated at contact i (the anchor's travel on the object's
+  face); ``sliding{i}_s`` [s]: time contact i spent sliding (control periods in which it
+  slid); ``friction_margin_min_N`` [N]: the smallest ``mu F_n - |F_t|`` over both
+  contacts (0 when a contact slides or opens); ``friction_work_J`` [J]: energy
+  dissipated by sliding at both contacts (never negative).
 - ``status`` ("ok"/"failed"), ``failure`` (what ended a failed run: ``contact_lost``,
-  ``crossed``, ``diverged``; empty when ok), ``reason``, ``fail_time`` [s] (NaN if ok),
+  ``crossed``, ``slipped``, ``diverged``; empty when ok), ``reason``, ``fail_time`` [s] (NaN if ok),
   ``t_end`` [s].
 """
 
@@ -35,11 +40,20 @@ from numba import njit
 
 from dualarm import kernel as K
 from dualarm.config import Config
+from dualarm.model.cache import drop_if_stale
+
+
+def _probe() -> None:
+    """Locates this module's numba cache (:func:`dualarm.model.cache.drop_if_stale`)."""
+
+
+# The compiled pass reads the column indices of dualarm.kernel: recompile when it changes.
+drop_if_stale(_probe, [K.__file__])
 
 JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
 
 #: Failure kinds that mean the object was dropped (``lost_contact``).
-DROPPED = ("contact_lost", "crossed")
+DROPPED = ("contact_lost", "crossed", "slipped")
 
 # Layout of the accumulator vector of _accumulate (per joint blocks of 6).
 _ISE, _IAE, _ITAE, _SQ, _MAXE = 0, 6, 12, 18, 24
@@ -47,12 +61,13 @@ _EE_SQ, _EE_MAX = 30, 32  # per arm
 _OBJ_SQ, _OBJ_MAX = 34, 35
 _F_SQ, _F_MAX, _FA_SQ, _FA_MAX = 36, 39, 42, 45  # (squeeze, f1, f2) each
 _TV, _EFFORT, _MU_MAX, _FN_MIN, _DROPS, _N_AFTER = 48, 49, 50, 51, 52, 53
-_N_ACC = 54
+_SLIDING, _MARGIN_MIN = 54, 56  # sliding time per contact, then the smallest friction margin
+_N_ACC = 57
 
 
 @njit(cache=True)
 def _accumulate(d, fd, k_after, acc):
-    """One pass over the rows ``d`` (n, 96): sums, maxima and integrals into ``acc``.
+    """One pass over the rows ``d`` (n, N_COLS): sums, maxima and integrals into ``acc``.
 
     ``fd`` is the desired squeeze [N]; rows ``k >= k_after`` form the window after the
     disturbance (``k_after = n`` when there is none). Integrals use the trapezoidal rule.
@@ -61,10 +76,17 @@ def _accumulate(d, fd, k_after, acc):
     for i in range(_N_ACC):
         acc[i] = 0.0
     acc[_FN_MIN] = math.inf
+    acc[_MARGIN_MIN] = math.inf
     for k in range(n):
         t = d[k, K.C_T]
+        for c in range(2):
+            margin = d[k, K.C_MARGIN + c]
+            if margin < acc[_MARGIN_MIN]:
+                acc[_MARGIN_MIN] = margin
         if k > 0:
             h = t - d[k - 1, K.C_T]
+            for c in range(2):  # the flag of row k: the contact slid in the period that ends there
+                acc[_SLIDING + c] += h * d[k, K.C_SLIDING + c]
             for j in range(6):
                 e0 = d[k - 1, K.C_E + j]
                 e1 = d[k, K.C_E + j]
@@ -171,7 +193,7 @@ def compute(
     Parameters
     ----------
     data : numpy.ndarray or pandas.DataFrame
-        The run's rows (up to a failure): shape (n, 96) in :data:`dualarm.COLUMNS`
+        The run's rows (up to a failure): shape (n, N_COLS) in :data:`dualarm.COLUMNS`
         order, or a DataFrame holding those columns.
     config : Config
         The run's configuration (for F_d and the disturbance time).
@@ -219,6 +241,11 @@ def compute(
     m["mu_req_max"] = float(acc[_MU_MAX]) if n else nan
     m["fn_min_N"] = float(acc[_FN_MIN]) if n else nan
     m["force_dropouts"] = int(acc[_DROPS])
+    for c in range(2):
+        m[f"slip{c + 1}_mm"] = 1e3 * float(d[-1, K.C_SLIP + c]) if n else nan
+        m[f"sliding{c + 1}_s"] = float(acc[_SLIDING + c])
+    m["friction_margin_min_N"] = float(acc[_MARGIN_MIN]) if n else nan
+    m["friction_work_J"] = float(d[-1, K.C_WSLIP] + d[-1, K.C_WSLIP + 1]) if n else nan
     m["lost_contact"] = bool(status != "ok" and failure in DROPPED)
     m["status"] = status
     m["failure"] = failure if status != "ok" else ""

@@ -210,26 +210,22 @@ def n_steps(cfg: Config) -> int:
     return int(round(cfg.sim.duration / cfg.sim.dt)) + 1
 
 
-def _pack(cfg: Config) -> dict[str, np.ndarray]:
-    """Kernel parameter vectors from the config."""
+def _pack(cfg: Config) -> dict[str, Any]:
+    """Kernel parameter vectors from the config: the plant, the sensor and the controller's unit."""
+    from dualarm import controllers
+
     arm, obj, unc = cfg.arm, cfg.object, cfg.uncertainty
     g = cfg.sim.gravity
     m_o = cfg.payload.mass
     c_e = obj.zeta * np.sqrt(2.0 * obj.k_e * m_o)
     c_t = obj.zeta * np.sqrt(2.0 * obj.k_t * m_o)
     W = np.array(
-        [-arm.base_separation / 2, arm.base_separation / 2, obj.length, obj.k_e, c_e, obj.k_t, c_t, *unc.friction]
-    )
+        [-arm.base_separation / 2, arm.base_separation / 2, obj.length, obj.k_e, c_e, obj.k_t, c_t, *unc.friction,
+         obj.mu, 1.0 if obj.contact else 0.0, obj.slip_limit]
+    )  # fmt: skip
+    assert W.shape == (kernel.N_W,)
     c = cfg.controller
-    K = np.zeros(kernel.N_K)
-    K[kernel.K_KIND] = {"smc": 0.0, "pd": 1.0}[c.kind]
-    K[kernel.K_SWITCH] = {"sign": 0.0, "sat": 1.0, "tanh": 2.0}[c.switching]
-    K[kernel.K_LAM : kernel.K_LAM + 3] = c.lam
-    K[kernel.K_GAIN : kernel.K_GAIN + 3] = c.k
-    K[kernel.K_EPS] = c.eps
-    K[kernel.K_FF] = {"measured": 0.0, "desired": 1.0, "none": 2.0}[c.force_feedforward]
-    K[kernel.K_KP : kernel.K_KP + 3] = c.kp
-    K[kernel.K_KD : kernel.K_KD + 3] = c.kd
+    unit = controllers.unit(c.kind)
     n = cfg.noise
     S = np.array(
         [
@@ -241,14 +237,17 @@ def _pack(cfg: Config) -> dict[str, np.ndarray]:
         "P": armmod.arm_params(arm, g),
         "Ph": armmod.arm_params(arm, g, unc.link_mass_scale),
         "W": W,
-        "K": K,
         "S": S,
+        "law": unit.law,
+        "G": np.ascontiguousarray(unit.pack(c), dtype=np.float64),
+        "state_size": max(1, unit.state_size),
+        "ff": controllers.FEEDFORWARD.index(c.force_feedforward),
     }
 
 
 def _initial_state(cfg: Config, ref: dict[str, np.ndarray]) -> np.ndarray:
-    """Arms at the reference start (plus any offset), at rest; object in equilibrium."""
-    x0 = np.zeros(18)
+    """Arms at the reference start (plus any offset), at rest; object in equilibrium, hanging in its springs."""
+    x0 = np.zeros(kernel.N_X)
     offset = np.tile(np.asarray(cfg.sim.initial_offset), 2)
     x0[0:6] = ref["q"][0] + offset
     arm = cfg.arm
@@ -258,7 +257,36 @@ def _initial_state(cfg: Config, ref: dict[str, np.ndarray]) -> np.ndarray:
     sag = cfg.payload.mass * cfg.sim.gravity / (2.0 * cfg.object.k_t)
     mid = 0.5 * (ee1 + ee2)
     x0[12:15] = mid - np.array([0.0, 0.0, sag])
-    return x0
+    return anchored_state(cfg, x0)
+
+
+def anchored_state(cfg: Config, x: np.ndarray) -> np.ndarray:
+    """A full state whose contacts are anchored at the centres of the object's faces.
+
+    Each tangential spring's stretch is set to its end-effector's offset from the object's
+    centre in y and z, which is the stretch of a grasp that has never slid (MODEL §3's
+    spring between the end-effector and its face).
+
+    Parameters
+    ----------
+    cfg : Config
+        The run (arm geometry).
+    x : ndarray, shape (18,) or (22,)
+        Arm angles and rates, object position and velocity (``x[0:18]``, see
+        :mod:`dualarm.kernel`); any stretch entries are replaced.
+
+    Returns
+    -------
+    ndarray, shape (22,)
+    """
+    x = np.asarray(x, dtype=np.float64)
+    out = np.zeros(kernel.N_X)
+    out[:18] = x[:18]
+    bx = cfg.arm.base_separation / 2
+    for arm, (q, base) in enumerate(((out[0:3], -bx), (out[3:6], bx))):
+        ee = armmod.fk(q, cfg.arm) + np.array([base, 0.0, 0.0])
+        out[kernel.X_Z + 2 * arm : kernel.X_Z + 2 * arm + 2] = (ee - out[12:15])[1:]
+    return out
 
 
 def _disturbances(cfg: Config, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -291,6 +319,8 @@ _FAILURES = {
     kernel.LOST_CONTACT_2: ("contact_lost", "object dropped: contact 2 lost (penetration <= 0)"),
     kernel.NONFINITE: ("diverged", "state became non-finite (the integration diverged)"),
     kernel.CROSSED: ("crossed", "object dropped: the end-effectors crossed inside the object (delta1 + delta2 >= L_o)"),
+    kernel.SLIPPED_1: ("slipped", "object slipped: the slip at contact 1 passed object.slip_limit (the grasp is lost)"),
+    kernel.SLIPPED_2: ("slipped", "object slipped: the slip at contact 2 passed object.slip_limit (the grasp is lost)"),
 }
 
 
@@ -336,11 +366,18 @@ class Prepared:
     def n(self) -> int:
         return self.m_obj.shape[0]
 
-    def run(self, x: np.ndarray, filt: np.ndarray, k0: int, k1: int, out: np.ndarray) -> tuple[int, int, float]:
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A fresh ``(x, aux, controller state)`` for a run from its start."""
+        return self.x0.copy(), np.zeros(kernel.N_AUX), np.zeros(self.params["state_size"])
+
+    def run(
+        self, x: np.ndarray, aux: np.ndarray, cstate: np.ndarray, k0: int, k1: int, out: np.ndarray
+    ) -> tuple[int, int, float]:
         """Steps k0 .. k1-1 through :func:`dualarm.kernel.run`; returns (status, rows, t_fail)."""
         p, r, s = self.params, self.ref, self.cfg.sim
         return kernel.run(
-            p["P"], p["Ph"], p["W"], p["K"], p["S"], x, filt, k0, k1, r["q"], r["qd"], r["qdd"], r["ee"],
+            p["P"], p["Ph"], p["W"], p["law"], p["G"], cstate, p["ff"], p["S"], x, aux, k0, k1, r["q"], r["qd"],
+            r["qdd"], r["ee"],
             r["obj"], r["fdes"], self.noise, self.m_obj, self.fext, s.dt, s.substeps, out,
         )  # fmt: skip
 
@@ -408,15 +445,14 @@ def simulate(
     prep = prepare(cfg, rng, ref)
     n = prep.n
     out = np.empty((n, kernel.N_COLS))
-    x = prep.x0.copy()
-    filt = np.zeros(12)
+    x, aux, cstate = prep.state()
     step = n if chunk_steps is None else max(1, int(chunk_steps))
     status, rows, t_fail = kernel.OK, 0, -1.0
     wall = 0.0
     for k0 in range(0, n, step):
         k1 = min(n, k0 + step)
         t0 = time.perf_counter()
-        status, rows, t_fail = prep.run(x, filt, k0, k1, out)
+        status, rows, t_fail = prep.run(x, aux, cstate, k0, k1, out)
         wall += time.perf_counter() - t0
         if on_chunk is not None:
             on_chunk(out[k0 : int(rows)])

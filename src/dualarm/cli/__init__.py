@@ -21,6 +21,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from dualarm.cli.errors import EXIT_BAD_INPUT, BadInput, describe, fail
 from dualarm.config import ConfigError
@@ -259,6 +260,21 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     return exit_code(outcomes, len(plan))
 
 
+def _hide_schema_groups() -> None:
+    """Leave the schema groups (``schema/controller``: what the controller options build on) out of ``--help``.
+
+    Hydra lists every config group but its own; these are not choices.
+    """
+    from hydra._internal.hydra import Hydra
+
+    original = Hydra.format_config_groups
+
+    def format_config_groups(self: Any, predicate: Any, compact: bool = True) -> str:
+        return original(self, lambda g: predicate(g) and not g.startswith("schema"), compact)
+
+    Hydra.format_config_groups = format_config_groups  # type: ignore[method-assign]
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """``dualarm``: one run, or a sweep with ``-m``; Hydra's flags (``--help``, ``--cfg``, ``--info``) work."""
     from hydra._internal.utils import get_args_parser
@@ -278,6 +294,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                 planner().resolve(task, hydra_ovs)  # composition errors as one line; values are not run
             except BadInput as exc:
                 fail(str(exc))
+        if args.help:
+            _hide_schema_groups()
         launch(argv)
         return
     if not args.multirun:

@@ -182,9 +182,10 @@ class Planner:
     def _option(self, base_key: tuple[str, ...], base: _Combo, group: str, line: str) -> Any:
         """The dataclass of one group option (``controller=pd``), or None if it needs a full composition.
 
-        A plain option file (keys of its own group, no defaults list of its own) is merged
-        into the group's schema node, as Hydra merges it; any other option is composed by
-        Hydra with the base, and used alone only if it changed no other group.
+        A plain option file (keys of its own group, and no defaults list but its schema's,
+        see :meth:`_option_schema`) is merged into that schema node, as Hydra merges it; any
+        other option is composed by Hydra with the base, and used alone only if it changed no
+        other group.
         """
         option = line.split("=", 1)[1]
         key = (base_key, group, option)
@@ -196,8 +197,9 @@ class Planner:
             result = self.loader.repository.load_config(f"{group}/{option}")
         except Exception:
             result = None
-        if result is not None and "defaults" not in result.config and result.header.get("package") in (None, group):
-            node = copy.deepcopy(self._schema[group])
+        schema = self._option_schema(group, result)
+        if schema is not None:
+            node = copy.deepcopy(schema)
             try:
                 node.merge_with(result.config)
                 got = OmegaConf.to_object(node)
@@ -212,6 +214,35 @@ class Planner:
         self._options[key] = got
         return got
 
+    def _option_schema(self, group: str, result: Any) -> DictConfig | None:
+        """The node an option file merges into, when Hydra would merge it into nothing else.
+
+        That is the group's node of the primary schema for an option without a defaults list,
+        or the stored ``/schema/<group>/<name>`` for one whose defaults list is just that
+        schema ``@_here_`` and then ``_self_`` (the controller options). None otherwise.
+        """
+        if result is None or result.header.get("package") not in (None, group):
+            return None
+        entries = [d for d in (result.defaults_list or []) if getattr(d, "path", None) != "_self_"]
+        if not entries:
+            return self._schema[group] if group != "controller" else None
+        last = result.defaults_list[-1]
+        if len(entries) != 1 or getattr(last, "path", None) != "_self_":
+            return None
+        entry = entries[0]
+        path = getattr(entry, "path", None) or ""
+        if not path.startswith(f"/schema/{group}/") or entry.package != "" or getattr(entry, "optional", False):
+            return None
+        key = ("schema", path)
+        node = self._options.get(key)
+        if node is None:
+            try:
+                node = self.loader.repository.load_config(path.lstrip("/")).config
+            except Exception:
+                return None
+            self._options[key] = node
+        return node
+
     def _group_value(self, group: str, current: Any, ovs: tuple[Override, ...]) -> Any:
         """The group's dataclass with its value overrides merged as Hydra merges them."""
         key = (group, current, tuple(o.input_line for o in ovs))
@@ -224,7 +255,7 @@ class Planner:
                 try:
                     OmegaConf.update(node, sub, o.value(), merge=True)
                 except Exception as exc:
-                    raise BadInput(_value_error(o, exc)) from None
+                    raise BadInput(_value_error(o, exc, current)) from None
             try:
                 got = OmegaConf.to_object(node)
             except ConfigError:
@@ -405,11 +436,17 @@ def _schema_has(key: str) -> bool:
     return leaf in known_keys(parent)
 
 
-def _value_error(o: Override, exc: BaseException) -> str:
+def _value_error(o: Override, exc: BaseException, node: Any = None) -> str:
     from omegaconf.errors import ConfigAttributeError, ConfigKeyError
 
     if isinstance(exc, (ConfigKeyError, ConfigAttributeError)):
-        return unknown_key(o.key_or_group)
+        text = unknown_key(o.key_or_group, node)
+        if o.key_or_group.startswith("controller.") and node is not None:
+            text += (
+                ". A sweep over several controllers can set only the keys they all have; "
+                "give the others per controller (a study file's scenarios, or one sweep per controller)"
+            )
+        return text
     text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
     return f"{o.key_or_group}: {text}"
 

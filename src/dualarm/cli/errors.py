@@ -22,22 +22,37 @@ def fail(message: str, prog: str = "dualarm") -> NoReturn:
     raise SystemExit(EXIT_BAD_INPUT)
 
 
-def known_keys(parent: str) -> list[str]:
-    """The keys of the schema node at ``parent`` (``""`` for the root), for hints."""
+def known_keys(parent: str, node: Any = None) -> list[str]:
+    """The keys of the schema node at ``parent`` (``""`` for the root), for hints.
+
+    ``node`` is the dataclass at ``parent`` when the caller has it (a job's controller,
+    whose keys depend on its kind); otherwise the default AppConfig's is used.
+    """
     from dualarm.cli.schema import AppConfig
 
-    node: Any = AppConfig()
-    for part in [p for p in parent.split(".") if p]:
-        node = getattr(node, part, None)
+    if node is None:
+        node = AppConfig()
+        for part in [p for p in parent.split(".") if p]:
+            node = getattr(node, part, None)
     return [f.name for f in dataclasses.fields(node)] if dataclasses.is_dataclass(node) else []
 
 
-def unknown_key(key: str) -> str:
-    """``payload.extra: unknown key 'extra'; known keys of payload: mass, name``."""
+def unknown_key(key: str, node: Any = None) -> str:
+    """``payload.extra: unknown key 'extra'; known keys of payload: mass, name``.
+
+    ``node`` is the dataclass the key was looked up in, when known (a job's controller,
+    whose keys depend on its kind).
+    """
     leaf = key.rsplit(".", 1)[-1]
     parent = key.rsplit(".", 1)[0] if "." in key else ""
-    known = known_keys(parent)
-    hint = f"; known keys{' of ' + parent if parent else ''}: {', '.join(known)}" if known else ""
+    known = known_keys(parent, node)
+    where = parent
+    kind = getattr(node, "kind", None)
+    if parent == "controller" and isinstance(kind, str) and node is not None:
+        where = f"controller {getattr(node, 'name', kind)} (kind {kind})"
+    hint = f"; known keys of {where}: {', '.join(known)}" if known and where else ""
+    if not parent and known:
+        hint = f"; known keys: {', '.join(known)}"
     return f"{key}: unknown key {leaf!r}{hint}"
 
 

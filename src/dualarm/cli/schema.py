@@ -10,7 +10,15 @@ so every group option and every command-line override is merged into a typed nod
   ``__post_init__`` raises :class:`dualarm.config.ConfigError`.
 
 No default value is written here: the schema *is* the dataclasses (:class:`AppConfig`
-adds the run settings, each default written once below). OmegaConf marks the nodes of a
+adds the run settings, each default written once below).
+
+The ``controller`` group has one schema per controller kind (its gains dataclass, see
+:mod:`dualarm.controllers`), stored as ``schema/controller/<kind>``; a controller option
+starts from its kind's schema (``defaults: [/schema/controller/pd@_here_, _self_]``). In the
+primary schema the ``controller`` node is typed as the base
+:class:`~dualarm.controllers.ControllerConfig`, which the option's node (a subclass)
+replaces when Hydra merges it, so a key of another kind (``controller.kp`` under an SMC)
+is an unknown key. OmegaConf marks the nodes of a
 frozen dataclass read-only; :func:`schema_node` clears that flag so that Hydra can merge
 the YAML options and overrides into it (the dataclasses themselves stay frozen, and
 ``to_object`` still builds and validates them).
@@ -19,6 +27,7 @@ the YAML options and overrides into it (the dataclasses themselves stay frozen, 
 from __future__ import annotations
 
 import dataclasses
+import sys
 import typing
 from dataclasses import field
 from pathlib import Path
@@ -27,7 +36,9 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from dualarm import controllers
 from dualarm.config import Config, ConfigError
+from dualarm.controllers import ControllerConfig
 from dualarm.engine.plan import Limits
 from dualarm.sinks import RerunConfig
 
@@ -58,14 +69,15 @@ def _check(self: Any) -> None:
         raise ConfigError("study", f"must be one folder name (no '/', not hidden), got {self.study!r}")
 
 
-_GROUP_TYPES = typing.get_type_hints(Config)
+_GROUP_TYPES = typing.get_type_hints(Config, localns={"ControllerConfig": ControllerConfig})
+_GROUP_DEFAULTS = {f.name: f.default_factory for f in dataclasses.fields(Config)}
 
 #: Everything the ``dualarm`` command composes: one option per group plus the run settings.
 #: The groups are taken from :class:`dualarm.config.Config`, so a group added there is in
 #: the schema too.
 AppConfig = dataclasses.make_dataclass(
     "AppConfig",
-    [(g, _GROUP_TYPES[g], field(default_factory=_GROUP_TYPES[g])) for g in GROUPS]
+    [(g, _GROUP_TYPES[g], field(default_factory=_GROUP_DEFAULTS[g])) for g in GROUPS]
     + [
         ("rerun", RerunConfig, field(default_factory=RerunConfig)),
         ("limits", Limits, field(default_factory=Limits)),
@@ -99,15 +111,44 @@ def _writable(node: Any) -> None:
 
 
 def schema_node() -> DictConfig:
-    """The typed, writable OmegaConf node of :class:`AppConfig`."""
+    """The typed, writable OmegaConf node of :class:`AppConfig` (its ``controller`` typed as the base)."""
     node = OmegaConf.structured(AppConfig)
+    node.controller = OmegaConf.structured(ControllerConfig)
     _writable(node)
     return node
 
 
+def controller_node(kind: str) -> DictConfig:
+    """The typed, writable schema of one controller kind (its gains dataclass and defaults)."""
+    node = OmegaConf.structured(controllers.config_class(kind))
+    _writable(node)
+    return node
+
+
+def _store_kind(unit: controllers.Unit, cs: ConfigStore | None = None) -> None:
+    (cs or ConfigStore.instance()).store(group="schema/controller", name=unit.kind, node=controller_node(unit.kind))
+
+
 def register(cs: ConfigStore | None = None) -> None:
-    """Store the schema as ``dualarm_schema`` in Hydra's ConfigStore (idempotent)."""
-    (cs or ConfigStore.instance()).store(name=SCHEMA_NAME, node=schema_node())
+    """Store the schema in Hydra's ConfigStore (idempotent).
+
+    ``dualarm_schema`` is the primary schema; ``schema/controller/<kind>`` the schema of each
+    controller kind known now. A kind registered later is stored when it registers.
+    """
+    cs = cs or ConfigStore.instance()
+    cs.store(name=SCHEMA_NAME, node=schema_node())
+    for kind in controllers.kinds():
+        try:
+            unit = controllers.unit(kind)
+        except Exception as exc:  # another package's controller that does not import: say so, go on
+            if kind in controllers.BUILTIN:
+                raise
+            print(f"dualarm: warning: controller {kind!r} (entry point) not loaded: {exc}", file=sys.stderr)
+            continue
+        _store_kind(unit, cs)
+
+
+controllers.on_register(_store_kind)
 
 
 def to_app_config(cfg: DictConfig) -> Any:

@@ -199,13 +199,16 @@ def sweep_params(res: Results) -> list[str]:
     for col in sorted(c for c in runs.columns if c.startswith(CFG)):
         if col in ("cfg.sim.seed",):
             continue
-        values = runs[col]
+        # A gain of one controller kind is empty (NaN) in the rows of the others: only the
+        # rows that have the key count.
+        have = runs[runs[col].notna()]
+        values = have[col]
         if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
             continue
         if values.nunique() < 3:
             continue
         keys = series_columns(res, col, swept)
-        counts = runs.groupby(keys)[col].nunique() if keys else pd.Series([values.nunique()])
+        counts = have.groupby(keys)[col].nunique() if keys else pd.Series([values.nunique()])
         if (counts >= 3).any():
             out.append(col)
     return out
@@ -213,7 +216,7 @@ def sweep_params(res: Results) -> list[str]:
 
 def sweep_figure(res: Results, param: str, out: Path) -> Figure | None:
     """ISE sum, chattering, max end-effector error and max mu_req against a swept parameter."""
-    runs = res.runs.copy()
+    runs = res.runs[res.runs[param].notna()].copy()  # the runs of the controller kinds that have this key
     swept = res.swept()
     keys = series_columns(res, param, swept)
     runs["ise_sum"] = runs[ISE_COLS].astype(float).sum(axis=1)

@@ -96,7 +96,8 @@ def sweep_sentences(res: Results) -> list[str]:
     swept = res.swept()
     for param in sweep_params(res):
         keys = series_columns(res, param, swept)
-        ok = runs[runs["status"] == "ok"]
+        have = runs[runs[param].notna()]  # the runs of the controller kinds that have this key
+        ok = have[have["status"] == "ok"]
         parts = []
         for key, grp in ok.groupby(keys) if keys else [((), ok)]:
             mean = grp.groupby(param)[["ise_sum", "chattering"]].mean().sort_index()
@@ -110,7 +111,7 @@ def sweep_sentences(res: Results) -> list[str]:
                 f"ISE sum {sig(mean['ise_sum'].iloc[0])} → {sig(mean['ise_sum'].iloc[-1])} rad²·s "
                 f"from {sig(lo)} to {sig(hi)}"
             )
-        bad = runs[runs["status"] != "ok"]
+        bad = have[have["status"] != "ok"]
         if len(bad) and parts:
             where = ", ".join(sorted({sig(float(v)) for v in bad[param]}, key=float))
             parts.append(f"{len(bad)} failed run(s), at {param.removeprefix('cfg.')} = {where}, are left out")

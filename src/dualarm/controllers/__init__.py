@@ -1,0 +1,254 @@
+"""Controllers as units: a registry from a controller's ``kind`` to its unit.
+
+A unit is one module with three things (see :mod:`dualarm.controllers.pd`, the shortest):
+
+- its **gains dataclass**, a frozen subclass of :class:`ControllerConfig` with units beside
+  each field and a ``__post_init__`` that validates them (it is also the Hydra schema of the
+  ``controller`` group options of that kind);
+- its **compiled control law**, a numba ``cfunc`` (or the ``"module:name"`` where it is,
+  imported on first use) with the signature
+  :data:`dualarm.controllers.law.LAW_SIG` (both arms at once: measured angles and rates,
+  the reference, the force feed-forward, the controller's own state -> torques and the
+  sliding or composite error). The step loop calls it through a function pointer, so a
+  new law needs no change to the loop and no recompilation of it;
+- how it **packs** its gains into the float vector the law reads.
+
+``register(...)`` makes it selectable; a YAML file in ``conf/controller/`` names a preset
+(``defaults: [/schema/controller/<kind>@_here_, _self_]`` then the values). Nothing else
+changes. An unknown kind is a :class:`~dualarm.config.ConfigError`, never a silent default.
+
+A controller in another package registers itself when its module is imported. For the
+``dualarm`` commands (and their worker processes) to find it, the package names that
+module as an entry point in the group ``dualarm.controllers`` (``<kind> = "pkg.module"``
+under ``[project.entry-points."dualarm.controllers"]`` in its ``pyproject.toml``), and its
+presets are added with ``hydra.searchpath=[pkg://pkg.conf]``. A worker process also
+imports the module by itself when it unpickles a job whose gains dataclass it defines.
+
+This module is light (no numba): the built-in units are imported on first use, and each keeps
+its law in a ``<kind>_law`` module imported only when a run needs it, so that reading or
+writing configurations (the report, the Rerun writer, Hydra's composition) does not load the
+compiler.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from dualarm.config import ConfigError, _choice
+
+Vec3 = tuple[float, float, float]
+
+#: Force feed-forward modes (MODEL §5), handled by the step loop for every law alike.
+FEEDFORWARD = ("measured", "desired", "none")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """What every controller has: its preset name, its kind, and the force feed-forward.
+
+    ``force_feedforward``: ``measured`` (the wrist sensor's force, the default), ``desired``
+    (the planned force of the squeeze and the payload) or ``none``. A law that uses no
+    feed-forward (PD) ignores it.
+    """
+
+    name: str = "smc"
+    kind: str = "smc"
+    force_feedforward: str = "measured"  # measured (wrist sensor) | desired | none
+
+    def __post_init__(self) -> None:
+        _choice(self, "controller", "force_feedforward", FEEDFORWARD)
+        if not self.kind:
+            raise ConfigError("controller.kind", "must name a controller")
+        own = type(self).__dataclass_fields__["kind"].default
+        if type(self) is not ControllerConfig and self.kind != own:
+            raise ConfigError(
+                "controller.kind",
+                f"is {self.kind!r}, but these are the gains of {own!r}; choose the controller by its preset "
+                f"(controller={self.kind}) or replace(controller=dict(kind={self.kind!r})) instead",
+            )
+
+
+@dataclass(frozen=True)
+class Unit:
+    """A registered controller.
+
+    Attributes
+    ----------
+    kind : str
+        The ``controller.kind`` that selects it.
+    config : type
+        Its gains dataclass (a :class:`ControllerConfig` subclass).
+    law_ref : numba cfunc or str
+        The compiled control law (:data:`dualarm.controllers.law.LAW_SIG`), or where it is
+        (``"package.module:name"``); :attr:`law` imports it on first use.
+    pack : callable
+        ``pack(config) -> numpy.ndarray``: the gains vector the law reads.
+    state_size : int
+        Floats of internal state the law keeps from one control step to the next (both
+        arms), zero at the start of a run; 0 for a static law.
+    doc : str
+        One line: what the controller is.
+    """
+
+    kind: str
+    config: type
+    law_ref: Any
+    pack: Callable[[Any], Any]
+    state_size: int = 0
+    doc: str = ""
+
+    @property
+    def law(self) -> Any:
+        """The compiled law (imported, and compiled or loaded from numba's cache, on first use)."""
+        got = _laws.get(self.kind)
+        if got is None or got[0] is not self.law_ref:
+            ref = self.law_ref
+            if isinstance(ref, str):
+                module, _, name = ref.partition(":")
+                ref = getattr(importlib.import_module(module), name)
+            got = _laws[self.kind] = (self.law_ref, ref)
+        return got[1]
+
+
+_REGISTRY: dict[str, Unit] = {}
+#: The built-in units, imported when first asked for.
+BUILTIN = {
+    "smc": "dualarm.controllers.smc",
+    "pd": "dualarm.controllers.pd",
+    "ctc": "dualarm.controllers.ctc",
+    "sta": "dualarm.controllers.sta",
+}
+_listeners: list[Callable[[Unit], None]] = []
+_laws: dict[str, tuple[Any, Any]] = {}
+
+
+def register(
+    kind: str,
+    config: type,
+    law: Any,
+    pack: Callable[[Any], Any],
+    state_size: int = 0,
+    doc: str = "",
+) -> Unit:
+    """Make a controller selectable by ``controller.kind = kind``.
+
+    Parameters
+    ----------
+    kind : str
+        Its kind (also the name of its Hydra schema, ``/schema/controller/<kind>``).
+    config : type
+        Its gains dataclass: a frozen subclass of :class:`ControllerConfig` whose ``kind``
+        default is ``kind``.
+    law : numba cfunc or str
+        Its control law, compiled with :data:`dualarm.controllers.law.LAW_SIG`, or
+        ``"module:name"`` to import it from when a run first needs it.
+    pack : callable
+        ``config -> numpy.ndarray`` of float64, the gains the law reads.
+    state_size : int
+        Floats of state the law keeps between control steps (both arms).
+    doc : str
+        One line for ``dualarm --help`` and the docs.
+
+    Returns
+    -------
+    Unit
+    """
+    if not (isinstance(config, type) and issubclass(config, ControllerConfig)):
+        raise TypeError(f"controller {kind!r}: its config must subclass ControllerConfig, got {config!r}")
+    defaults = {f.name: f.default for f in dataclasses.fields(config)}
+    if defaults.get("kind") != kind:
+        raise TypeError(f"controller {kind!r}: {config.__name__}.kind defaults to {defaults.get('kind')!r}")
+    if state_size < 0:
+        raise ValueError(f"controller {kind!r}: state_size must be >= 0")
+    unit = Unit(kind, config, law, pack, int(state_size), doc)
+    _REGISTRY[kind] = unit
+    for listener in _listeners:
+        listener(unit)
+    return unit
+
+
+def on_register(listener: Callable[[Unit], None]) -> None:
+    """Call ``listener(unit)`` for every unit registered from now on (the Hydra schema store uses it)."""
+    _listeners.append(listener)
+
+
+#: The entry-point group through which other packages add controllers.
+ENTRY_POINTS = "dualarm.controllers"
+
+
+def _entry_points() -> dict[str, str]:
+    """``kind -> module`` of the controllers other installed packages declare."""
+    from importlib.metadata import entry_points
+
+    try:
+        return {ep.name: ep.value.split(":")[0] for ep in entry_points(group=ENTRY_POINTS)}
+    except Exception:  # a broken distribution's metadata must not break dualarm
+        return {}
+
+
+def unit(kind: str) -> Unit:
+    """The unit of a kind (a built-in or entry-point one is imported on first use).
+
+    Raises
+    ------
+    ConfigError
+        For a kind nobody registered, naming the known ones.
+    """
+    if kind not in _REGISTRY:
+        module = BUILTIN.get(kind) or _entry_points().get(kind)
+        if module:
+            importlib.import_module(module)
+    try:
+        return _REGISTRY[kind]
+    except KeyError:
+        raise ConfigError("controller.kind", f"unknown controller {kind!r}; known: {', '.join(kinds())}") from None
+
+
+def kinds() -> list[str]:
+    """Every kind known now: the built-in ones, the registered ones and the entry points'."""
+    return sorted(set(BUILTIN) | set(_REGISTRY) | set(_entry_points()))
+
+
+def config_class(kind: str) -> type:
+    """The gains dataclass of a kind."""
+    return unit(kind).config
+
+
+def build(values: dict[str, Any]) -> ControllerConfig:
+    """A controller config from plain values (``kind`` picks the dataclass; missing fields take its defaults)."""
+    values = dict(values)
+    kind = str(values.get("kind", ControllerConfig.kind))
+    cls = config_class(kind)
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(
+            f"controller.{unknown[0]}", f"unknown key for kind {kind!r}; known: {', '.join(sorted(known))}"
+        )
+    return cls(**values)
+
+
+def default() -> ControllerConfig:
+    """The default controller: the paper's SMC with the sign switching function."""
+    return config_class("smc")()
+
+
+__all__ = [
+    "BUILTIN",
+    "ENTRY_POINTS",
+    "FEEDFORWARD",
+    "ControllerConfig",
+    "Unit",
+    "Vec3",
+    "build",
+    "config_class",
+    "default",
+    "kinds",
+    "on_register",
+    "register",
+    "unit",
+]

@@ -1,0 +1,53 @@
+"""Computed-torque control: feedback linearisation with a PD outer loop (Spong, Hutchinson and
+Vidyasagar, *Robot Modeling and Control*, 2006, §8.3; Siciliano et al., *Robotics*, 2009, §8.5.2).
+
+``tau = M^(q^) (qdd_d + Kd de + Kp e) + C^(q^, qd^) qd^ + G^(q^) + J^T F^``, on the same
+nominal model as the SMC (the hats; the uncertainty presets make it differ from the plant)
+and with the same force feed-forward. With an exact model and continuous control the error
+obeys ``e'' + Kd e' + Kp e = 0`` per joint; here ``Kp = omega^2`` and ``Kd = 2 zeta omega``.
+Its composite error (the sliding variable column) is ``(kp / kd) e + de``.
+
+Default gains: ``omega`` = 30 rad/s (the SMC's lam = 30 1/s bandwidth) and ``zeta`` = 1.
+Sampled at T_s with zero-order hold, the held torque lags the ideal one by T_s / 2 on
+average, so the tracking error of an exact model grows linearly with T_s (tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dualarm.config import _positive, _vec3
+from dualarm.controllers import ControllerConfig, Vec3, register
+
+
+@dataclass(frozen=True)
+class CTCConfig(ControllerConfig):
+    """Outer-loop natural frequency and damping ratio per joint (the same for both arms)."""
+
+    name: str = "ctc"
+    kind: str = "ctc"
+    omega: Vec3 = (30.0, 30.0, 30.0)  # [rad/s] natural frequency of the linearised error dynamics
+    zeta: Vec3 = (1.0, 1.0, 1.0)  # [-] damping ratio
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("omega", "zeta"):
+            _vec3(self, name, "controller")
+        _positive(self, "controller", "omega", "zeta")
+
+
+def pack(c: CTCConfig) -> np.ndarray:
+    """``[kp = omega^2 (3), kd = 2 zeta omega (3)]`` in 1/s^2 and 1/s."""
+    w, z = np.asarray(c.omega), np.asarray(c.zeta)
+    return np.concatenate([w**2, 2.0 * z * w]).astype(np.float64)
+
+
+UNIT = register(
+    "ctc",
+    CTCConfig,
+    "dualarm.controllers.ctc_law:ctc_law",
+    pack,
+    doc="computed-torque control: feedback linearisation, PD outer loop",
+)

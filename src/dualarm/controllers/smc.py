@@ -1,0 +1,60 @@
+"""Sliding-mode control, the paper's controller in the standard robot form (MODEL §5).
+
+``tau = M^ qdd_r + C^ qd_r + G^ + J^T F^ + K phi(s)``, with the sliding surface
+``s = lam e + de``, the reference velocity ``qd_r = qd_d + lam e`` and its derivative
+``qdd_r = qdd_d + lam de`` (Slotine and Li, *Applied Nonlinear Control*, 1991, §9.1).
+``phi`` is ``sign`` (the paper), ``sat(s / eps)`` (a boundary layer) or ``tanh(s / eps)``.
+With ``dM/dt - 2C`` skew-symmetric, ``V = s^T M s / 2`` gives ``dV/dt <= -eta |s|_1``
+when ``K`` exceeds the bound of the model error (the paper's eq. 18-19).
+
+Default gains: ``lam`` = 30 1/s puts the surface's time constant at 33 ms, well below the
+4 s lap and well above T_s. ``k`` = 1 N m exceeds the torque a 20 % model error makes on the
+nominal circle (about 0.4 N m at the shoulder) and keeps ``k T_s / (M_min eps)`` =
+1e-3 / (0.03 * 0.05) = 0.67 below 1, so the boundary layer (``eps`` = 0.05 rad/s) does
+not chatter at 1 ms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dualarm.config import _choice, _positive, _vec3
+from dualarm.controllers import ControllerConfig, Vec3, register
+
+SWITCHING = ("sign", "sat", "tanh")
+
+
+@dataclass(frozen=True)
+class SMCConfig(ControllerConfig):
+    """SMC gains per joint (the same for both arms)."""
+
+    name: str = "smc"
+    kind: str = "smc"
+    switching: str = "sign"  # sign (paper) | sat | tanh
+    lam: Vec3 = (30.0, 30.0, 30.0)  # [1/s] sliding surface slope Lambda
+    k: Vec3 = (1.0, 1.0, 1.0)  # [N m] switching gain K
+    eps: float = 0.05  # [rad/s] boundary layer width for sat and tanh
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _choice(self, "controller", "switching", SWITCHING)
+        for name in ("lam", "k"):
+            _vec3(self, name, "controller")
+        _positive(self, "controller", "lam", "eps")
+        _positive(self, "controller", "k", allow_zero=True)
+
+
+def pack(c: SMCConfig) -> np.ndarray:
+    """``[switching (0 sign, 1 sat, 2 tanh), eps, lam (3), k (3)]``."""
+    return np.array([float(SWITCHING.index(c.switching)), c.eps, *c.lam, *c.k], dtype=np.float64)
+
+
+UNIT = register(
+    "smc",
+    SMCConfig,
+    "dualarm.controllers.smc_law:smc_law",
+    pack,
+    doc="sliding-mode control: sign (the paper's), sat or tanh switching",
+)
