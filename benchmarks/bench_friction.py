@@ -12,9 +12,10 @@ Each round starts one process per revision, alternating, and each process times
 ``--runs`` default runs (``dualarm.simulate(Config())``: 5 s, 5,001 control steps, two RK4
 substeps each), reporting the median of its compiled loop's wall time (``SimResult.wall_time``;
 the first, compiling run is left out). The figure is the median over rounds, per
-revision, and their ratio. On this shared 2-core machine a single median moves by
-10-20 % with the load; alternating the processes round by round puts both revisions
-under the same load.
+revision, and their ratio; also the fastest run of each revision over all rounds (the
+least disturbed one: the loop is deterministic, so noise only ever adds time). On this
+shared 2-core machine a single median moves by 10-20 % with the load; alternating the
+processes round by round puts both revisions under the same load.
 """
 
 from __future__ import annotations
@@ -33,18 +34,19 @@ import statistics, sys
 from dualarm import Config, simulate
 simulate(Config())  # compile or load the cache
 walls = [simulate(Config()).wall_time for _ in range({runs})]
-print(1e3 * statistics.median(walls))
+print(1e3 * statistics.median(walls), 1e3 * min(walls))
 """
 
 
-def time_revision(src: Path, runs: int) -> float:
-    """Median kernel wall time [ms] of ``runs`` default runs, in a fresh process importing ``src``."""
+def time_revision(src: Path, runs: int) -> tuple[float, float]:
+    """Median and fastest kernel wall time [ms] of ``runs`` default runs, in a fresh process importing ``src``."""
     env = dict(os.environ, PYTHONPATH=str(src))
     proc = subprocess.run([sys.executable, "-c", SNIPPET.format(runs=runs)], capture_output=True, text=True,
                           env=env, cwd=src.parent)  # fmt: skip
     if proc.returncode != 0:
         raise SystemExit(f"timing {src} failed:\n{proc.stderr[-3000:]}")
-    return float(proc.stdout.strip().splitlines()[-1])
+    med, fastest = proc.stdout.strip().splitlines()[-1].split()
+    return float(med), float(fastest)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -68,17 +70,19 @@ def main(argv: list[str] | None = None) -> int:
                     pair.reverse()
                 for src, into in pair:
                     into.append(time_revision(src, args.runs))
-                print(f"round {r + 1}/{args.rounds}: baseline {base[-1]:.2f} ms, this checkout {cur[-1]:.2f} ms",
-                      flush=True)  # fmt: skip
+                print(f"round {r + 1}/{args.rounds}: baseline {base[-1][0]:.2f} ms, this checkout {cur[-1][0]:.2f} ms"
+                      f" (fastest {base[-1][1]:.2f}, {cur[-1][1]:.2f})", flush=True)  # fmt: skip
         finally:
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], capture_output=True)
-    b, c = statistics.median(base), statistics.median(cur)
+    b, c = statistics.median(m for m, _ in base), statistics.median(m for m, _ in cur)
+    bf, cf = min(f for _, f in base), min(f for _, f in cur)
     steps = 5001
     print(f"\ndefault 5 s run ({steps} control steps), median over {args.rounds} rounds of per-process medians:")
     print(f"  baseline {args.baseline} (fixed tangential spring): {b:.2f} ms  ({1e3 * b / steps:.2f} us/step)")
     print(f"  this checkout (friction cone, stick-slip):      {c:.2f} ms  ({1e3 * c / steps:.2f} us/step)")
-    ratios = [x / y for x, y in zip(cur, base, strict=True)]
+    ratios = [x[0] / y[0] for x, y in zip(cur, base, strict=True)]
     print(f"  ratio this / baseline: {c / b:.3f} (per round: {min(ratios):.3f}-{max(ratios):.3f}); target <= 1.10")
+    print(f"  fastest run of all rounds: baseline {bf:.2f} ms, this checkout {cf:.2f} ms, ratio {cf / bf:.3f}")
     return 0
 
 

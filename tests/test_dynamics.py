@@ -24,7 +24,6 @@ import pytest
 
 from dualarm.config import ArmConfig
 from dualarm.kernel import (
-    KC,
     N_AUX,
     N_W,
     N_X,
@@ -98,12 +97,11 @@ def integrate(x, W, tau, h, n, m_obj=1.0, every=1, aux=None):
 
     ``aux`` (shape (N_AUX,)) accumulates the contacts' slip and friction work."""
     k = [np.zeros(N_X) for _ in range(5)]
-    kc = np.zeros(2 * KC)
     aux = np.zeros(N_AUX) if aux is None else aux
     fe = np.zeros(3)
     out = [x.copy()]
     for step in range(n):
-        rk4_step(P, W, x, tau, m_obj, fe, h, kc, aux, False, *k)
+        rk4_step(P, W, x, tau, m_obj, fe, h, aux, *k)
         if (step + 1) % every == 0:
             out.append(x.copy())
     return np.array(out)

@@ -62,7 +62,7 @@ def clamped(mu: float, *, T: float, h: float = H, g: float = G, ct: float | None
         kernel.kin(P, W, x, kc)
         if k % every == 0:
             history.append((t, x.copy(), aux.copy(), kc.copy()))
-        kernel.rk4_step(P, W, x, np.zeros(6), M_O, fe, h, kc, aux, True, *work)
+        kernel.rk4_step(P, W, x, np.zeros(6), M_O, fe, h, aux, *work)
     return x, aux, history, W
 
 
@@ -158,7 +158,7 @@ def test_return_mapping_moves_the_anchor_by_the_excess_and_dissipates_mu_fn_time
     aux = np.zeros(N_AUX)
     kernel.kin(P, W, x, kc)
     z_before = x[X_Z : X_Z + 2].copy()
-    kernel.project(W, x, kc, aux)
+    kernel.project(P, W, x, aux)
     z_after = x[X_Z : X_Z + 2]
     cap = mu * F_D
     assert W[W_KT] * np.hypot(*z_after) == pytest.approx(cap, rel=1e-12)
@@ -170,7 +170,7 @@ def test_return_mapping_moves_the_anchor_by_the_excess_and_dissipates_mu_fn_time
     # No normal force: no tangential force can be held, the spring relaxes fully.
     P, W, x = _grasp(mu, (0.003, -0.004), fn_scale=0.0)
     kernel.kin(P, W, x, kc)
-    kernel.project(W, x, kc, np.zeros(N_AUX))
+    kernel.project(P, W, x, np.zeros(N_AUX))
     np.testing.assert_array_equal(x[X_Z : X_Z + 2], 0.0)
 
 
@@ -230,12 +230,11 @@ def test_an_unreachable_cone_is_the_fixed_spring_of_model_section_3() -> None:
         ]
     )
     tau = hold + np.random.default_rng(3).normal(0.0, 0.02, 6)
-    kc = np.zeros(2 * KC)
     aux = np.zeros(N_AUX)
     work = [np.zeros(N_X) for _ in range(5)]
     x0 = x.copy()
     for _ in range(1000):
-        d1, d2 = kernel.rk4_step(P, W, x, tau, M_O, np.zeros(3), H, kc, aux, False, *work)
+        d1, d2 = kernel.rk4_step(P, W, x, tau, M_O, np.zeros(3), H, aux, *work)
         assert d1 > 0.0 and d2 > 0.0
     assert np.abs(x[12:15] - x0[12:15]).max() > 1e-3  # things did move (mm)
     assert np.abs(x[X_Z:] - x0[X_Z:]).max() > 3e-5  # and the springs with them (tens of micrometres)

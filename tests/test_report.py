@@ -279,6 +279,17 @@ def test_provenance(sweep):
     assert re.search(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}:\d{2} UTC", text)
 
 
+def test_the_model_the_report_cites_is_beside_it(sweep):
+    """'MODEL §n' in the text refers to docs/model.md: a copy goes into the report, linked from both renderings."""
+    from dualarm.locations import MODEL_DOC
+
+    copy = sweep / REPORT / "model.md"
+    assert copy.read_text(encoding="utf-8") == MODEL_DOC.read_text(encoding="utf-8")
+    assert "## 3. The object and the grasp" in copy.read_text(encoding="utf-8")  # the sections the report cites
+    assert "[model.md](model.md)" in (sweep / REPORT / "report.md").read_text(encoding="utf-8")
+    assert '<a href="model.md">model.md</a>' in (sweep / REPORT / "report.html").read_text(encoding="utf-8")
+
+
 def test_missing_and_skipped_are_listed(sweep, tmp_path):
     part = tmp_path / "paper_table2"
     shutil.copytree(sweep, part, symlinks=True)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -279,6 +281,7 @@ def test_live_stream_reaches_a_grpc_server_while_the_run_goes(tmp_path):
         + ["--save", str(received)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # `python -m rerun_cli` runs the viewer binary as a child: stop both
     )
     try:
         deadline = time.monotonic() + 30.0  # a cold start of the CLI on a loaded 2-core machine
@@ -325,17 +328,23 @@ def test_live_stream_reaches_a_grpc_server_while_the_run_goes(tmp_path):
         assert seen_during_run == [250], "the first batch had not arrived while the run was going"
         deadline = time.monotonic() + 20.0
         while True:
-            chunks = _chunks(received)
-            step, _, values = _series(chunks["/plots/joints"])
+            try:
+                chunks = _chunks(received)
+                recordings = RrdReader(received).recordings()
+            except RuntimeError:  # the server is part-way through writing a frame; read it again
+                assert time.monotonic() < deadline, "the server's file never became readable"
+                time.sleep(0.1)
+                continue
+            step, _, values = _series(chunks["/plots/joints"]) if "/plots/joints" in chunks else ([],) * 3
             if len(step) == len(result.t) or time.monotonic() > deadline:
                 break
             time.sleep(0.1)
         q11 = _named(chunks["/plots/joints"], values)["q11"]
         np.testing.assert_array_equal(q11, result["q11"])  # everything arrived, unchanged
-        (rec,) = RrdReader(received).recordings()
+        (rec,) = recordings
         assert rec.recording_id == "live-run"
     finally:
-        server.terminate()
+        os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=10)
 
 

@@ -34,15 +34,26 @@ def study(*args: str, cwd: Path, report: bool = False) -> subprocess.CompletedPr
     return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
 
+def _values(token: str) -> int:
+    """How many values one override sweeps: a comma list, or ``range(a,b)``."""
+    value = token.split("=", 1)[1]
+    if value.startswith("range("):
+        a, b = (int(x) for x in value[len("range(") : -1].split(","))
+        return b - a
+    return len(value.split(","))
+
+
 def expected_runs(name: str) -> int:
-    """Size of the study: the product of each block's comma lists, summed over blocks (no range sweeps)."""
+    """Size of the study: the product of each block's sweeps, summed over blocks."""
     sweeps = yaml.safe_load((EXPERIMENTS_DIR / f"{name}.yaml").read_text())["sweeps"]
-    return sum(math.prod(len(tok.split("=", 1)[1].split(",")) for tok in block.split()) for block in sweeps.values())
+    return sum(math.prod(_values(tok) for tok in block.split()) for block in sweeps.values())
 
 
 def test_the_issue_studies_exist():
     assert {"paper_table2", "robustness", "chattering"} <= set(STUDIES)
-    assert expected_runs("paper_table2") == 10  # 2 paths x 2 controllers + 3 scenarios x 2 controllers
+    # 2 paths x 2 controllers + 2 scenarios x 2 controllers + the paper's noise x 2 controllers x 5 seeds,
+    # and the nominal and payload-step runs again with the low- and the high-friction object (2 x 6)
+    assert expected_runs("paper_table2") == 4 + 4 + 10 + 12
     assert expected_runs("robustness") == 12  # 3 payloads x 2 uncertainties x 2 controllers
 
 
@@ -92,7 +103,7 @@ def test_paper_table2_reports_the_dropped_object(paper_table2):
     out, proc = paper_table2
     assert proc.returncode == 0, proc.stderr[-2000:]
     metrics, problems = io.read_metrics(out / "paper_table2")
-    assert problems == [] and len(metrics) == 10
+    assert problems == [] and len(metrics) == expected_runs("paper_table2")
     failed = metrics[metrics["status"] == "failed"]
     assert len(failed) >= 1 and set(failed["noise"]) == {"gaussian_paper"}
     assert all(("dropped" in r or "slipped" in r) for r in failed["reason"]) and failed["lost_contact"].all()
@@ -111,7 +122,7 @@ def test_paper_table2_resume_skips_and_rewrites_nothing(paper_table2):
     before = {p: p.stat().st_mtime_ns for p in files}
     proc = study("paper_table2", "--out", str(out), TINY, cwd=out)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "0 simulated (0 ok, 0 failed), 10 skipped" in proc.stdout
+    assert f"0 simulated (0 ok, 0 failed), {expected_runs('paper_table2')} skipped" in proc.stdout
     assert {p: p.stat().st_mtime_ns for p in sorted((out / "paper_table2").rglob("*.parquet"))} == before
 
 
@@ -127,3 +138,21 @@ def test_unknown_study_is_one_line(tmp_path):
     proc = study("no_such_study", "--out", str(tmp_path), cwd=tmp_path)
     out = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
     assert proc.returncode != 0 and len(out) == 1 and "paper_table2" in out[0]
+
+
+def test_paper_table2_report_says_where_the_claims_stand_with_friction(paper_table2, tmp_path):
+    """The report states the grip: held runs and slip at the default mu, outcome by mu, the paper's-noise drop times."""
+    out, _ = paper_table2
+    proc = subprocess.run([str(BIN / "dualarm-report"), str(out / "paper_table2"), "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    text = (tmp_path / "report" / "report.md").read_text()
+    metrics, _ = io.read_metrics(out / "paper_table2")
+    default = metrics[(metrics["object"] == "default") & metrics["noise"].isin(["none", "encoder"])]
+    held = int((default["status"] == "ok").sum())
+    assert f"μ = 1.5 for the default object): {held} of {len(default)} paper-scenario runs" in text
+    assert "The paper's claims by grip:" in text and "need the high-friction preset (object=high_friction)" in text
+    # 0.05 s runs: every paper's-noise run drops (SMC within ~11 ms, PD within ~4 ms)
+    noisy = metrics[metrics["noise"] == "gaussian_paper"]
+    n_smc = int((noisy["controller"] == "smc").sum())
+    assert f"SMC lost it in {n_smc} of {n_smc} seeds" in text

@@ -31,7 +31,7 @@ def installed(tmp_path_factory):
     ignore = shutil.ignore_patterns("__pycache__", "*.egg-info", "*.nbi", "*.nbc")
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, src / name)
-    for name in ("src", "conf", "experiments"):
+    for name in ("src", "conf", "experiments", "docs"):
         shutil.copytree(ROOT / name, src / name, symlinks=True, ignore=ignore)
     dist, target = base / "dist", base / "target"
     pip = [sys.executable, "-m", "pip", "--disable-pip-version-check", "-q"]
@@ -57,6 +57,8 @@ def test_wheel_contains_the_config_groups(installed):
     shipped = {n.removeprefix("dualarm/conf/") for n in names if n.startswith("dualarm/conf/")}
     expected = {str(p.relative_to(ROOT / "conf")) for p in (ROOT / "conf").rglob("*.yaml")}
     assert expected and shipped == expected
+    # the model's description, which every report copies beside itself
+    assert "dualarm/docs/model.md" in names and "dualarm/experiments/robustness_margins.yaml" in names
 
 
 def test_installed_package_uses_its_own_conf(installed):

@@ -77,17 +77,13 @@ A_WSLIP = 14  # 2: energy dissipated by sliding at contact 1, 2 [J]
 A_SLID = 16  # 2: 1 if the contact slid during the current control period
 N_AUX = 18
 
-# Per-arm block of the kinematics cache filled by kin(), shape (2 * KC,)
-KC = 30
-K_TRIG = 0  # 8: s1 c1 s2 c2 s3 c3 s23 c23
-K_J = 8  # 9: Jacobian, row-major
-K_P = 17  # 3: end-effector position, world frame [m]
-K_V = 20  # 3: end-effector velocity [m/s]
-K_F = 23  # 3: force the arm applies to the object [N]
-K_D = 26  # penetration [m]
-K_FN = 27  # normal force [N]
-K_FE = 28  # elastic tangential force k_t |z| [N]
-K_FT = 29  # tangential force |F_t| applied (on or inside the cone) [N]
+# Per-arm block of what kin() gives the step loop at a control instant, shape (2 * KC,)
+KC = 9
+K_P = 0  # 3: end-effector position, world frame [m]
+K_F = 3  # 3: force the arm applies to the object [N]
+K_D = 6  # penetration [m]
+K_FN = 7  # normal force [N]
+K_FT2 = 8  # squared tangential force |F_t|^2 applied (on or inside the cone) [N^2]
 
 # Status codes returned by run()
 OK = 0
@@ -153,122 +149,157 @@ N_COLS = len(COLUMNS)
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _arm_kin(P, W, x, arm, kc):
-    """Trig, Jacobian, end-effector position and velocity of one arm, then its contact force."""
-    i = 3 * arm
-    o = KC * arm
-    s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
-    kc[o] = s1
-    kc[o + 1] = c1
-    kc[o + 2] = s2
-    kc[o + 3] = c2
-    kc[o + 4] = s3
-    kc[o + 5] = c3
-    kc[o + 6] = s23
-    kc[o + 7] = c23
-    px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
-    j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
-    kc[o + K_J] = j00
-    kc[o + K_J + 1] = j01
-    kc[o + K_J + 2] = j02
-    kc[o + K_J + 3] = j10
-    kc[o + K_J + 4] = j11
-    kc[o + K_J + 5] = j12
-    kc[o + K_J + 6] = j20
-    kc[o + K_J + 7] = j21
-    kc[o + K_J + 8] = j22
-    w1 = x[6 + i]
-    w2 = x[7 + i]
-    w3 = x[8 + i]
-    vx = j00 * w1 + j01 * w2 + j02 * w3
-    vy = j10 * w1 + j11 * w2 + j12 * w3
-    vz = j20 * w1 + j21 * w2 + j22 * w3
-    px += W[W_BX1 + arm]
-    kc[o + K_P] = px
-    kc[o + K_P + 1] = py
-    kc[o + K_P + 2] = pz
-    kc[o + K_V] = vx
-    kc[o + K_V + 1] = vy
-    kc[o + K_V + 2] = vz
-    # The contact of this arm with its face of the object (arm 1 presses face 1 from -x).
-    half = 0.5 * W[W_LEN]
-    if arm == 0:
-        d = px - (x[12] - half)
-        dd = vx - x[15]
-    else:
-        d = (x[12] + half) - px
-        dd = x[15] - vx
+def _project(W, x, arm, fn, aux):
+    """Return mapping of one contact: an elastic force ``k_t |z|`` outside the cone is brought onto it.
+
+    The anchor moves by the excess stretch, which is the contact's slip; friction
+    dissipates ``mu F_n`` times it (added to ``aux``).
+    """
+    if W[W_CONTACT] == 0.0:
+        return
+    kt = W[W_KT]
     zy = x[X_Z + 2 * arm]
     zz = x[X_Z + 2 * arm + 1]
-    kt = W[W_KT]
-    kc[o + K_D] = d
-    kc[o + K_FE] = kt * math.sqrt(zy * zy + zz * zz)
-    if W[W_CONTACT] == 0.0 or d <= 0.0:
-        kc[o + K_F] = 0.0
-        kc[o + K_F + 1] = 0.0
-        kc[o + K_F + 2] = 0.0
-        kc[o + K_FN] = 0.0
-        kc[o + K_FT] = 0.0
-        return
-    fn = W[W_KE] * d + W[W_CE] * dd
+    z2 = zy * zy + zz * zz
+    cap = W[W_MU] * fn
+    if kt * kt * z2 > cap * cap:
+        fe = kt * math.sqrt(z2)
+        ratio = cap / fe
+        slip = (1.0 - ratio) * fe / kt  # |z| (1 - ratio)
+        x[X_Z + 2 * arm] = zy * ratio
+        x[X_Z + 2 * arm + 1] = zz * ratio
+        aux[A_SLIP + arm] += slip
+        aux[A_WSLIP + arm] += cap * slip
+        aux[A_SLID + arm] = 1.0
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _penetration(W, ex, ox, side):
+    """Penetration d [m] of an end-effector at x = ex into its face of the object at ox (``side`` -1: arm 1)."""
+    half = 0.5 * W[W_LEN]
+    return ex - (ox - half) if side < 0 else (ox + half) - ex
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _contact(W, mu, ex, evx, evy, evz, ox, ovx, ovy, ovz, zy, zz, side):
+    """Force (Fx, Fy, Fz) that an end-effector applies to the object, d, F_n and |F_t|^2.
+
+    ``side`` is -1 for arm 1 (presses face 1 from -x) and +1 for arm 2; (zy, zz) is the
+    contact's tangential stretch. The tangential force is clipped to the cone mu F_n.
+    """
+    d = _penetration(W, ex, ox, side)
+    if d <= 0.0:
+        return 0.0, 0.0, 0.0, d, 0.0, 0.0
+    fn = W[W_KE] * d + W[W_CE] * side * (ovx - evx)  # d's rate
     if fn < 0.0:
         fn = 0.0
-    ty = kt * zy + W[W_CT] * (vy - x[16])
-    tz = kt * zz + W[W_CT] * (vz - x[17])
-    ft = math.sqrt(ty * ty + tz * tz)
-    cap = W[W_MU] * fn
-    if ft > cap:  # outside the cone: the force is on the cone (the contact slides)
-        scale = cap / ft
-        ty *= scale
-        tz *= scale
-        ft = cap
-    kc[o + K_F] = fn if arm == 0 else -fn
-    kc[o + K_F + 1] = ty
-    kc[o + K_F + 2] = tz
-    kc[o + K_FN] = fn
-    kc[o + K_FT] = ft
+    fy = W[W_KT] * zy + W[W_CT] * (evy - ovy)
+    fz = W[W_KT] * zz + W[W_CT] * (evz - ovz)
+    ft2 = fy * fy + fz * fz
+    cap = mu * fn
+    if ft2 > cap * cap:  # outside the cone: the force is on the cone (the contact slides)
+        scale = cap / math.sqrt(ft2)
+        fy *= scale
+        fz *= scale
+        ft2 = cap * cap  # sqrt(fl(cap^2)) == cap exactly (IEEE round to nearest)
+    return -side * fn, fy, fz, d, fn, ft2
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def kin(P, W, x, kc):
-    """Kinematics and contact forces of both arms at state x into the cache ``kc`` (60,)."""
-    _arm_kin(P, W, x, 0, kc)
-    _arm_kin(P, W, x, 1, kc)
+    """End-effector positions and contact forces of both arms at state x into ``kc`` (2 KC,).
+
+    What the step loop records and checks at a control instant (before the substep's
+    return mapping); the same arithmetic as :func:`_deriv`.
+    """
+    mu = W[W_MU]
+    for arm in range(2):
+        i = 3 * arm
+        o = KC * arm
+        w1 = x[6 + i]
+        w2 = x[7 + i]
+        w3 = x[8 + i]
+        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
+        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+        px += W[W_BX1 + arm]
+        side = -1.0 if arm == 0 else 1.0
+        if W[W_CONTACT] != 0.0:
+            fx, fy, fz, d, fn, ft2 = _contact(W, mu, px, j00 * w1 + j01 * w2 + j02 * w3, j10 * w1 + j11 * w2 + j12 * w3,
+                                         j20 * w1 + j21 * w2 + j22 * w3, x[12], x[15], x[16], x[17],
+                                         x[X_Z + 2 * arm], x[X_Z + 2 * arm + 1], side)  # fmt: skip
+        else:
+            fx = fy = fz = fn = ft2 = 0.0
+            d = _penetration(W, px, x[12], side)
+        kc[o + K_P] = px
+        kc[o + K_P + 1] = py
+        kc[o + K_P + 2] = pz
+        kc[o + K_F] = fx
+        kc[o + K_F + 1] = fy
+        kc[o + K_F + 2] = fz
+        kc[o + K_D] = d
+        kc[o + K_FN] = fn
+        kc[o + K_FT2] = ft2
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def dyn(P, W, x, tau, m_obj, fext, kc, dx):
-    """Time derivative of the state, from ``kc`` (:func:`kin` of the same x)."""
+def _deriv(P, W, x, tau, m_obj, fext, dx, aux, slide):
+    """Time derivative of the state into ``dx``; returns the penetrations (d1, d2) [m] at x.
+
+    With ``slide`` the contacts first slide back onto their cones (:func:`_project`, which
+    moves x's anchors and adds to ``aux``): the start of an RK4 substep.
+    """
     g = P[7]
+    ox = x[12]
+    ovx = x[15]
+    ovy = x[16]
+    ovz = x[17]
+    mu = W[W_MU]
+    contact = W[W_CONTACT] != 0.0
+    d1 = 0.0
+    d2 = 0.0
     fox = fext[0]
     foy = fext[1]
     foz = fext[2] - m_obj * g
     for arm in range(2):
         i = 3 * arm
-        o = KC * arm
-        c2 = kc[o + 3]
-        s2 = kc[o + 2]
-        s3 = kc[o + 4]
-        c3 = kc[o + 5]
-        s23 = kc[o + 6]
-        c23 = kc[o + 7]
-        fx = kc[o + K_F]
-        fy = kc[o + K_F + 1]
-        fz = kc[o + K_F + 2]
-        fox += fx
-        foy += fy
-        foz += fz
+        q1 = x[i]
+        q2 = x[i + 1]
+        q3 = x[i + 2]
         w1 = x[6 + i]
         w2 = x[7 + i]
         w3 = x[8 + i]
+        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(q1, q2, q3)
+        px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
+        vx = j00 * w1 + j01 * w2 + j02 * w3
+        vy = j10 * w1 + j11 * w2 + j12 * w3
+        vz = j20 * w1 + j21 * w2 + j22 * w3
+        side = -1.0 if arm == 0 else 1.0
+        ex = px + W[W_BX1 + arm]
+        if contact:
+            if slide:  # the return mapping needs F_n at x, which does not depend on the stretch
+                fn0 = _contact(W, mu, ex, vx, vy, vz, ox, ovx, ovy, ovz, 0.0, 0.0, side)[4]
+                _project(W, x, arm, fn0, aux)
+            fx, fy, fz, d, fn, _ = _contact(W, mu, ex, vx, vy, vz, ox, ovx, ovy, ovz, x[X_Z + 2 * arm],
+                                         x[X_Z + 2 * arm + 1], side)  # fmt: skip
+        else:
+            d = _penetration(W, ex, ox, side)
+            fx = fy = fz = 0.0
+        if arm == 0:
+            d1 = d
+        else:
+            d2 = d
+        fox += fx
+        foy += fy
+        foz += fz
         m11, m22, m23, m33 = _mass(P, c2, c3, c23)
         cv1, cv2, cv3 = _cmul(P, s2, c2, s3, s23, c23, w1, w2, w3, w1, w2, w3)
         g1, g2, g3 = _grav(P, c2, c23)
-        j = o + K_J
         # tau - C qd - G - B qd - J^T F (the object pushes back on the arm with -F)
-        b1 = tau[i] - cv1 - g1 - W[W_B1] * w1 - (kc[j] * fx + kc[j + 3] * fy + kc[j + 6] * fz)
-        b2 = tau[i + 1] - cv2 - g2 - W[W_B2] * w2 - (kc[j + 1] * fx + kc[j + 4] * fy + kc[j + 7] * fz)
-        b3 = tau[i + 2] - cv3 - g3 - W[W_B3] * w3 - (kc[j + 2] * fx + kc[j + 5] * fy + kc[j + 8] * fz)
+        b1 = tau[i] - cv1 - g1 - W[W_B1] * w1 - (j00 * fx + j10 * fy + j20 * fz)
+        b2 = tau[i + 1] - cv2 - g2 - W[W_B2] * w2 - (j01 * fx + j11 * fy + j21 * fz)
+        b3 = tau[i + 2] - cv3 - g3 - W[W_B3] * w3 - (j02 * fx + j12 * fy + j22 * fz)
         a1, a2, a3 = _solve_m(m11, m22, m23, m33, b1, b2, b3)
         dx[i] = w1
         dx[i + 1] = w2
@@ -277,14 +308,15 @@ def dyn(P, W, x, tau, m_obj, fext, kc, dx):
         dx[7 + i] = a2
         dx[8 + i] = a3
         # the tangential spring stretches with the relative tangential velocity
-        dx[X_Z + 2 * arm] = kc[o + K_V + 1] - x[16]
-        dx[X_Z + 2 * arm + 1] = kc[o + K_V + 2] - x[17]
-    dx[12] = x[15]
-    dx[13] = x[16]
-    dx[14] = x[17]
+        dx[X_Z + 2 * arm] = vy - ovy
+        dx[X_Z + 2 * arm + 1] = vz - ovz
+    dx[12] = ovx
+    dx[13] = ovy
+    dx[14] = ovz
     dx[15] = fox / m_obj
     dx[16] = foy / m_obj
     dx[17] = foz / m_obj
+    return d1, d2
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -313,10 +345,8 @@ def rhs(P, W, x, tau, m_obj, fext, dx):
     d1, d2 : float
         Penetration of contacts 1 and 2 at x [m].
     """
-    kc = np.empty(2 * KC)
-    kin(P, W, x, kc)
-    dyn(P, W, x, tau, m_obj, fext, kc, dx)
-    return kc[K_D], kc[KC + K_D]
+    aux = np.empty(0)  # not used: no return mapping here
+    return _deriv(P, W, x, tau, m_obj, fext, dx, aux, False)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -338,58 +368,38 @@ def contacts(P, W, x, out):
         out[5 * arm + 4] = kc[o + K_FN]
 
 
-@njit(cache=True, inline="always", fastmath=FASTMATH)
-def project(W, x, kc, aux):
-    """Return mapping: bring each elastic tangential force outside the cone back onto it.
+@njit(cache=True, fastmath=FASTMATH)
+def project(P, W, x, aux):
+    """The return mapping of both contacts at state x, as an RK4 substep starts (for tests and checks).
 
-    The anchor moves by the excess stretch, which is the contact's slip; friction
-    dissipates ``mu F_n`` times it. Uses the normal forces of ``kc`` (:func:`kin` of x).
+    Moves the anchors in ``x`` of a contact whose elastic force is outside its cone back
+    onto it, adding the slip [m] and its dissipation [J] to ``aux`` (see :func:`_project`).
     """
-    kt = W[W_KT]
+    kc = np.empty(2 * KC)
+    kin(P, W, x, kc)
     for arm in range(2):
-        o = KC * arm
-        fe = kc[o + K_FE]
-        cap = W[W_MU] * kc[o + K_FN] if W[W_CONTACT] != 0.0 else fe
-        if fe > cap:
-            zy = x[X_Z + 2 * arm]
-            zz = x[X_Z + 2 * arm + 1]
-            ratio = cap / fe
-            slip = (1.0 - ratio) * fe / kt  # |z| (1 - ratio)
-            x[X_Z + 2 * arm] = zy * ratio
-            x[X_Z + 2 * arm + 1] = zz * ratio
-            kc[o + K_FE] = cap
-            aux[A_SLIP + arm] += slip
-            aux[A_WSLIP + arm] += cap * slip
-            aux[A_SLID + arm] = 1.0
+        _project(W, x, arm, kc[KC * arm + K_FN], aux)
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def rk4_step(P, W, x, tau, m_obj, fext, h, kc, aux, have_kin, k1, k2, k3, k4, xt):
+def rk4_step(P, W, x, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt):
     """Advance x in place by one RK4 step of length h [s] with held torque.
 
-    The contacts first slide back onto their friction cones (:func:`project`). ``kc``
-    holds :func:`kin` of x when ``have_kin`` (the control step's start), else it is
-    computed here. Returns the penetrations (d1, d2) [m] at the step's starting state.
+    The contacts first slide back onto their friction cones (the return mapping, which
+    moves the anchors in x and adds the slip and its dissipation to ``aux``); the step is
+    taken from that state. Returns the penetrations (d1, d2) [m] at the step's start.
     """
     n = x.shape[0]
-    if not have_kin:
-        kin(P, W, x, kc)
-    project(W, x, kc, aux)
-    d1 = kc[K_D]
-    d2 = kc[KC + K_D]
-    dyn(P, W, x, tau, m_obj, fext, kc, k1)
+    d1, d2 = _deriv(P, W, x, tau, m_obj, fext, k1, aux, True)
     for j in range(n):
         xt[j] = x[j] + 0.5 * h * k1[j]
-    kin(P, W, xt, kc)
-    dyn(P, W, xt, tau, m_obj, fext, kc, k2)
+    _deriv(P, W, xt, tau, m_obj, fext, k2, aux, False)
     for j in range(n):
         xt[j] = x[j] + 0.5 * h * k2[j]
-    kin(P, W, xt, kc)
-    dyn(P, W, xt, tau, m_obj, fext, kc, k3)
+    _deriv(P, W, xt, tau, m_obj, fext, k3, aux, False)
     for j in range(n):
         xt[j] = x[j] + h * k3[j]
-    kin(P, W, xt, kc)
-    dyn(P, W, xt, tau, m_obj, fext, kc, k4)
+    _deriv(P, W, xt, tau, m_obj, fext, k4, aux, False)
     for j in range(n):
         x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
     return d1, d2
@@ -539,7 +549,7 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
             for c in range(3):
                 row[C_EE + 3 * arm + c] = kc[o + K_P + c]
             fn = kc[o + K_FN]
-            ft = kc[o + K_FT]
+            ft = math.sqrt(kc[o + K_FT2])
             row[C_F + 3 * arm] = fn
             row[C_F + 3 * arm + 1] = kc[o + K_F + 1]
             row[C_F + 3 * arm + 2] = kc[o + K_F + 2]
@@ -557,7 +567,7 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
         for j in range(3):
             fe[j] = fext[k, j]
         for sub in range(nsub):
-            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, kc, aux, sub == 0, k1s, k2s, k3s, k4s, xt)
+            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, aux, k1s, k2s, k3s, k4s, xt)
             if contact and sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
                 # the grasp was lost at the start of this substep
                 code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)

@@ -3,7 +3,8 @@
 This module imports nothing of dualarm, so any module may import it.
 
 Package files: the Hydra config groups (``conf/``), the named studies
-(``experiments/``) and the shipped data (``data/``). From a source checkout (an
+(``experiments/``), the model's description (``docs/model.md``) and the shipped data
+(``data/``). From a source checkout (an
 editable install) they are the checkout's top-level folders; from an installed wheel,
 the copies inside the package (``src/dualarm/conf`` and ``src/dualarm/experiments``
 are symlinks to the top-level folders, which the wheel build resolves).
@@ -37,6 +38,7 @@ def _find(name: str) -> Path:
 CONF_DIR = _find("conf")  # the Hydra config groups
 EXPERIMENTS_DIR = _find("experiments")  # the named studies
 DATA_DIR = PACKAGE_DIR / "data"  # data shipped with the package (the paper's Table 2)
+MODEL_DOC = _find("docs") / "model.md"  # the model, as the report links it (a copy goes into each report)
 CONFIG_NAME = "config"  # the primary config, conf/config.yaml
 
 # The results of a study.

@@ -331,6 +331,13 @@ def study_main(argv: Sequence[str] | None = None) -> None:
     study(argv)
 
 
+def tune_main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-tune PRESET --trials N``: tune a controller's gains with Optuna (see :mod:`dualarm.tune`)."""
+    from dualarm.tune import main as tune
+
+    tune(argv)
+
+
 def report_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-report RESULTS_DIR``: build the report of a results folder (see :mod:`dualarm.report`)."""
     from dualarm.report.cli import main as report

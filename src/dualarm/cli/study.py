@@ -45,6 +45,7 @@ class Study:
     description: str
     blocks: dict[str, list[str]]
     expect_failure: list[str] = field(default_factory=list)
+    margins: dict | None = None  # a margins study (dualarm.margins) instead of sweeps
 
     @property
     def summary(self) -> str:
@@ -77,6 +78,11 @@ def load_study(name: str, experiments: str | Path | None = None) -> Study:
     path = study_path(name, experiments)
     try:
         data = yaml.safe_load(path.read_text()) or {}
+    except Exception as exc:
+        raise BadInput(f"study file {path}: not YAML ({exc})") from None
+    if isinstance(data, dict) and "margins" in data:
+        return _margins_study(path, data)
+    try:
         sweeps = data["sweeps"]
         blocks = {str(k): shlex.split(v) if isinstance(v, str) else [str(x) for x in v] for k, v in sweeps.items()}
     except Exception as exc:
@@ -91,6 +97,22 @@ def load_study(name: str, experiments: str | Path | None = None) -> Study:
         if b not in blocks:
             raise BadInput(f"study file {path}: expect_failure names {b!r}, which is not a block of sweeps")
     return Study(path.stem, path, str(data.get("description", "")).strip(), blocks, expect)
+
+
+def _margins_study(path: Path, data: dict) -> Study:
+    from dualarm.margins import Spec
+
+    unknown = set(data) - {"description", "margins"}
+    if unknown:
+        raise BadInput(
+            f"study file {path}: unknown key {sorted(unknown)[0]!r}; a margins study has description, margins"
+        )
+    try:
+        spec = Spec.from_mapping(data["margins"] or {})
+    except (ValueError, TypeError, KeyError) as exc:
+        raise BadInput(f"study file {path}: margins: {exc}") from None
+    blocks = {p.name: [f"controller={','.join(spec.controllers)}", *spec.base, *p.overrides] for p in spec.parameters}
+    return Study(path.stem, path, str(data.get("description", "")).strip(), blocks, [], data["margins"])
 
 
 def _first_seed(planner, override: str) -> int:
@@ -193,6 +215,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         fail(f"--jobs: must be >= 1, got {args.jobs}", prog=PROG)
     try:
         study = load_study(args.name, folder)
+        if study.margins is not None:
+            if args.n_seeds is not None:
+                fail("--n-seeds: a margins study sets its seeds in its file (margins.seeds, refine_seeds)", prog=PROG)
+            raise SystemExit(_margins(study, args))
         plan, hydra_ovs, per_block = plan_study(study, args.overrides, args.out, args.force, args.n_seeds)
     except (BadInput, ConfigError) as exc:
         fail(str(exc), prog=PROG)
@@ -246,6 +272,66 @@ def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
     print(summary(result.outcomes, time.perf_counter() - t0), flush=True)
     print(f"results: {plan.study_dirs[0]}", flush=True)
     return exit_code(result.outcomes)
+
+
+def _margins(study: Study, args: argparse.Namespace) -> int:
+    """Run a margins study (:mod:`dualarm.margins`): the coarse grid, then the refinement, then the report."""
+    from dualarm import margins
+    from dualarm.cli import check_writable, prepare_kernel
+    from dualarm.cli.compose import planner, split_hydra
+    from dualarm.engine import Progress, execute, exit_code, summary
+    from dualarm.report.load import load
+
+    spec = margins.Spec.from_mapping(study.margins)
+    pl = planner()
+    common = [f"study={study.name}", f"out_root={args.out}", *(["force=true"] if args.force else []), *args.overrides]
+    hydra_ovs, common_task = split_hydra(common)
+    first = margins.coarse(spec)
+    plan = pl.plan([[*o, *common_task] for _, o in first.jobs], hydra_ovs)
+    study_dir = plan.study_dirs[0]
+    check_writable(plan.study_dirs)
+    app, _, _ = pl.resolve(first.jobs[0][1], hydra_ovs)
+    plan.check(app.limits)
+    n_par, n_ctl = len(spec.parameters), len(spec.controllers)
+    print(
+        f"study {study.name}: robustness margins of {n_ctl} controllers in {n_par} parameters -> {study_dir}\n"
+        f"  coarse grid: {len(plan)} runs ({spec.points} values x {spec.seeds} seeds each); then up to "
+        f"{n_par * n_ctl * spec.refine_points * spec.refine_seeds} more where P(drop) crosses {spec.level:g}",
+        flush=True,
+    )
+    if args.dry_run:
+        for p in spec.parameters:
+            print(f"  {p.name}: {p.set} over {p.range[0]:g}..{p.range[1]:g} ({p.scale}) with {' '.join(p.overrides)}")
+        return 0
+    study_dir.mkdir(parents=True, exist_ok=True)
+    (study_dir / margins.SPEC_FILE).write_text(spec.to_json())
+    prepare_kernel()
+    outcomes = []
+    t0 = time.perf_counter()
+
+    def run_stage(label: str, stage: margins.Stage) -> None:
+        jobs = [[*o, *common_task] for _, o in stage.jobs]
+        # past its margin a run is meant to drop the object: an expected failure, counted, not listed
+        plan = pl.plan(jobs, hydra_ovs, scenarios=[s for s, _ in stage.jobs], expected=[True] * len(jobs))
+        print(f"{PROG}: {label}: {len(plan)} runs", flush=True)
+        result = execute(plan, args.jobs, progress=Progress(len(plan), show_expected=False))
+        outcomes.extend(result.outcomes)
+
+    def read_runs():
+        return load(study_dir).runs
+
+    try:
+        table = margins.search(spec, run_stage, read_runs)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
+        return 130
+    print(summary(outcomes, time.perf_counter() - t0), flush=True)
+    for _, r in table.iterrows():
+        print(f"  {r['parameter']:>22} {r['controller']:>8}: critical {r['text']} ({r['runs']} runs)")
+    print(f"results: {study_dir}", flush=True)
+    if not args.no_report:
+        build_report(study_dir)
+    return exit_code(outcomes)
 
 
 def _through_hydra(study: Study, per_block: dict, plan, hydra_ovs: Sequence[str]) -> int:

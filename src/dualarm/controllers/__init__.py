@@ -73,6 +73,33 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
+class Tuning:
+    """A controller's search space for ``dualarm-tune`` (:mod:`dualarm.tune`).
+
+    Attributes
+    ----------
+    space : dict
+        ``parameter -> (low, high, log)``: a float parameter sampled in [low, high], on a
+        log scale when ``log``.
+    gains : callable
+        ``gains(params) -> {field: value}``: the gains dataclass fields a trial's
+        parameters set (e.g. one ``lam`` for all three joints).
+    fields : tuple of str
+        The fields ``gains`` sets (written into the tuned preset).
+    """
+
+    space: dict[str, tuple[float, float, bool]]
+    gains: Callable[[dict[str, float]], dict[str, Any]]
+    fields: tuple[str, ...] = ()
+
+    def distributions(self) -> dict[str, Any]:
+        """Optuna distributions of :attr:`space` (imports Optuna)."""
+        from optuna.distributions import FloatDistribution
+
+        return {k: FloatDistribution(lo, hi, log=log) for k, (lo, hi, log) in self.space.items()}
+
+
+@dataclass(frozen=True)
 class Unit:
     """A registered controller.
 
@@ -92,6 +119,8 @@ class Unit:
         arms), zero at the start of a run; 0 for a static law.
     doc : str
         One line: what the controller is.
+    tuning : Tuning, optional
+        Its search space for ``dualarm-tune`` (None: not tunable).
     """
 
     kind: str
@@ -100,6 +129,7 @@ class Unit:
     pack: Callable[[Any], Any]
     state_size: int = 0
     doc: str = ""
+    tuning: Tuning | None = None
 
     @property
     def law(self) -> Any:
@@ -133,6 +163,7 @@ def register(
     pack: Callable[[Any], Any],
     state_size: int = 0,
     doc: str = "",
+    tuning: Tuning | None = None,
 ) -> Unit:
     """Make a controller selectable by ``controller.kind = kind``.
 
@@ -152,6 +183,8 @@ def register(
         Floats of state the law keeps between control steps (both arms).
     doc : str
         One line for ``dualarm --help`` and the docs.
+    tuning : Tuning, optional
+        Its search space for ``dualarm-tune``.
 
     Returns
     -------
@@ -164,7 +197,7 @@ def register(
         raise TypeError(f"controller {kind!r}: {config.__name__}.kind defaults to {defaults.get('kind')!r}")
     if state_size < 0:
         raise ValueError(f"controller {kind!r}: state_size must be >= 0")
-    unit = Unit(kind, config, law, pack, int(state_size), doc)
+    unit = Unit(kind, config, law, pack, int(state_size), doc, tuning)
     _REGISTRY[kind] = unit
     for listener in _listeners:
         listener(unit)
@@ -242,6 +275,7 @@ __all__ = [
     "ENTRY_POINTS",
     "FEEDFORWARD",
     "ControllerConfig",
+    "Tuning",
     "Unit",
     "Vec3",
     "build",

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dualarm.config import _positive, _vec3
-from dualarm.controllers import ControllerConfig, Vec3, register
+from dualarm.controllers import ControllerConfig, Tuning, Vec3, register
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,18 @@ def pack(c: CTCConfig) -> np.ndarray:
     return np.concatenate([w**2, 2.0 * z * w]).astype(np.float64)
 
 
+def _tuned(p: dict[str, float]) -> dict:
+    return {"omega": (p["omega"],) * 3, "zeta": (p["zeta"],) * 3}
+
+
+#: dualarm-tune's search space: one outer-loop bandwidth and damping ratio for every joint.
+TUNING = Tuning({"omega": (5.0, 150.0, True), "zeta": (0.4, 2.0, False)}, _tuned, ("omega", "zeta"))
+
 UNIT = register(
     "ctc",
     CTCConfig,
     "dualarm.controllers.ctc_law:ctc_law",
     pack,
     doc="computed-torque control: feedback linearisation, PD outer loop",
+    tuning=TUNING,
 )

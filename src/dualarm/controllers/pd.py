@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dualarm.config import _positive, _vec3
-from dualarm.controllers import ControllerConfig, Vec3, register
+from dualarm.controllers import ControllerConfig, Tuning, Vec3, register
 
 
 @dataclass(frozen=True)
@@ -42,10 +42,28 @@ def pack(c: PDConfig) -> np.ndarray:
     return np.array([*c.kp, *c.kd], dtype=np.float64)
 
 
+M_SHOULDER = 0.2  # [kg m^2] the nominal inertia of joints 1 and 2 the default gains are set on
+
+
+def _tuned(p: dict[str, float]) -> dict:
+    w, z, m3 = p["omega"], p["zeta"], p["m3"]
+    return {
+        "kp": (M_SHOULDER * w * w, M_SHOULDER * w * w, m3 * w * w),
+        "kd": (2 * z * M_SHOULDER * w, 2 * z * M_SHOULDER * w, 2 * z * m3 * w),
+    }
+
+
+#: dualarm-tune's search space: the natural frequency and damping ratio of every joint, and the
+#: inertia joint 3's gains assume, from the arm's own M33 (0.045 kg m^2) to one that includes the
+#: reflected object (about 0.17 kg m^2 with half of 1 kg at the forearm's tip) and more.
+TUNING = Tuning({"omega": (20.0, 160.0, True), "zeta": (0.3, 2.0, False), "m3": (0.045, 0.3, True)}, _tuned,
+                ("kp", "kd"))  # fmt: skip
+
 UNIT = register(
     "pd",
     PDConfig,
     "dualarm.controllers.pd_law:pd_law",
     pack,
     doc="PD with arm gravity compensation (the paper's baseline)",
+    tuning=TUNING,
 )

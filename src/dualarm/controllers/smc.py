@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dualarm.config import _choice, _positive, _vec3
-from dualarm.controllers import ControllerConfig, Vec3, register
+from dualarm.controllers import ControllerConfig, Tuning, Vec3, register
 
 SWITCHING = ("sign", "sat", "tanh")
 
@@ -51,10 +51,20 @@ def pack(c: SMCConfig) -> np.ndarray:
     return np.array([float(SWITCHING.index(c.switching)), c.eps, *c.lam, *c.k], dtype=np.float64)
 
 
+def _tuned(p: dict[str, float]) -> dict:
+    return {"lam": (p["lam"],) * 3, "k": (p["k"],) * 3, "eps": p["eps"]}
+
+
+#: dualarm-tune's search space: one surface slope and one switching gain for every joint, and
+#: the boundary layer (inert for ``sign``). Around the defaults (30 1/s, 1 N m, 0.05 rad/s).
+TUNING = Tuning({"lam": (5.0, 100.0, True), "k": (0.05, 5.0, True), "eps": (0.005, 0.5, True)}, _tuned,
+                ("lam", "k", "eps"))  # fmt: skip
+
 UNIT = register(
     "smc",
     SMCConfig,
     "dualarm.controllers.smc_law:smc_law",
     pack,
     doc="sliding-mode control: sign (the paper's), sat or tanh switching",
+    tuning=TUNING,
 )

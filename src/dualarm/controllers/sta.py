@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dualarm.config import _positive, _vec3
-from dualarm.controllers import ControllerConfig, Vec3, register
+from dualarm.controllers import ControllerConfig, Tuning, Vec3, register
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,15 @@ def pack(c: STAConfig) -> np.ndarray:
     return np.array([*c.lam, *c.k1, *c.k2], dtype=np.float64)
 
 
+def _tuned(p: dict[str, float]) -> dict:
+    return {"lam": (p["lam"],) * 3, "k1": (p["k1"],) * 3, "k2": (p["k2"],) * 3}
+
+
+#: dualarm-tune's search space: the surface slope and both super-twisting gains, one for every joint.
+TUNING = Tuning({"lam": (5.0, 100.0, True), "k1": (1.0, 100.0, True), "k2": (10.0, 3000.0, True)}, _tuned,
+                ("lam", "k1", "k2"))  # fmt: skip
+
 UNIT = register(
     "sta", STAConfig, "dualarm.controllers.sta_law:sta_law", pack, state_size=6,
-    doc="super-twisting sliding mode (Levant 1993): continuous, no boundary layer",
+    doc="super-twisting sliding mode (Levant 1993): continuous, no boundary layer", tuning=TUNING,
 )  # fmt: skip

@@ -44,6 +44,10 @@ class Outcome:
         A failure the study expects (``expect_failure`` in its file).
     study_dir : str
         The study folder.
+    metrics : dict, optional
+        The run's numeric metrics (its row's numbers: ``ise11`` ..., ``chattering``, ...)
+        when it was simulated, for callers that use them at once (the tuner); the table
+        has them all.
     """
 
     name: str
@@ -53,6 +57,7 @@ class Outcome:
     seconds: float = 0.0
     expected: bool = False
     study_dir: str = ""
+    metrics: dict | None = None
 
     @property
     def done(self) -> bool:
@@ -82,12 +87,21 @@ class Progress:
         Where the lines of failed runs go (standard output by default).
     enabled : bool
         False for silence (failed runs are not printed either).
+    show_expected : bool
+        Print a line for each expected failure too (a margins study, whose runs are
+        meant to fail past the margin, turns it off: they are counted, not listed).
     """
 
     def __init__(
-        self, total: int, stream: TextIO | None = None, enabled: bool = True, out: TextIO | None = None
+        self,
+        total: int,
+        stream: TextIO | None = None,
+        enabled: bool = True,
+        out: TextIO | None = None,
+        show_expected: bool = True,
     ) -> None:
         self.total = total
+        self.show_expected = show_expected
         self.stream = stream or sys.stderr
         self.out = out or sys.stdout
         self.enabled = enabled
@@ -136,7 +150,7 @@ class Progress:
                 self.simulated += o.done
                 if o.status in ("failed", "error", "invalid"):
                     self.failed += o.status != "failed" or not o.expected
-                    if self.enabled:
+                    if self.enabled and (self.show_expected or o.status != "failed" or not o.expected):
                         self._say(failure_line(o))
             self._draw()
 

@@ -109,9 +109,10 @@ def run_job(job: Job) -> tuple[Outcome, dict | None]:
         recording=recorded,
         extra={"command": job.command, "overrides": " ".join(job.overrides), "expect_failure": job.expect_failure},
     )
+    numbers = {k: float(v) for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     outcome = Outcome(
         job.name, str(run_dir) if row["run_dir"] else "", result.status, result.reason,
-        time.perf_counter() - t0, job.expect_failure, str(job.study_dir),
+        time.perf_counter() - t0, job.expect_failure, str(job.study_dir), numbers,
     )  # fmt: skip
     return outcome, row
 

@@ -27,8 +27,10 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+from dualarm.locations import MODEL_DOC
 from dualarm.report.figures import all_figures
 from dualarm.report.load import CHOICES, ReportError, Results, load
+from dualarm.report.margins import margins_section, spec_of
 from dualarm.report.montecarlo import section as montecarlo_section
 from dualarm.report.montecarlo import summary_sentence as mc_summary_sentence
 from dualarm.report.render import Block, Bullets, Details, FigureBlock, Heading, Para, TableBlock, to_html, to_markdown
@@ -103,10 +105,57 @@ def _ranges(values: list[int]) -> str:
     return ", ".join(out)
 
 
+def _margins_document(res: Results, spec, fig_dir: Path, now: str) -> tuple[list[Block], Table, dict]:
+    """The report of a margins study: its margins, what the runs did, its provenance (no Table 2)."""
+    runs = res.runs
+    n_fail = int((runs["status"] != "ok").sum())
+    sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
+    blocks: list[Block] = [
+        Heading(1, f"dualarm report: {res.root.resolve().name}"),
+        Para(
+            f"Built {now} by dualarm {_version()} from {sources} — {len(runs)} run(s) of a robustness-margins study, "
+            f"{len(runs) - n_fail} held the object and {n_fail} lost it (past a margin, losing it is what these runs "
+            "measure). This report reads only what the runs wrote; nothing was simulated again. The model:",
+            link=("model.md", "model.md"),
+        ),
+    ]
+    section, table = margins_section(res, fig_dir)
+    blocks += section
+    blocks.append(Heading(2, "What the runs did"))
+    how = runs.assign(
+        outcome=runs["reason"].fillna("").map(lambda r: "held" if not r else r.split(":")[0]),
+    )
+    counts = how.groupby(["scenario", "controller", "outcome"]).size().unstack(fill_value=0)
+    header = ["parameter", "controller", *counts.columns]
+    rows = [[str(i[0]), str(i[1]), *(str(int(v)) for v in r)] for i, r in counts.iterrows()]
+    blocks.append(TableBlock(Table(header, rows)))
+    for p in res.problems:
+        blocks.append(Para(p))
+    blocks.append(Heading(2, "Provenance"))
+    commands = sorted({str(c) for c in runs["command"] if c})
+    text = (
+        f"Report built {now} with dualarm {_version()}. The study's margins section (its spec, as run) follows; "
+        f"the runs' configs differ only in the controller, the parameter's value and the seed. "
+        f"Versions that wrote the runs: {', '.join(sorted({str(v) for v in runs['version']}))}."
+    )
+    blocks.append(Para(text))
+    blocks.append(Details("margins spec", spec.to_json(), "json"))
+    if commands:
+        blocks.append(
+            Details(f"commands ({len(commands)})", "\n".join(commands[:20]) + ("\n..." if len(commands) > 20 else ""))
+        )
+    import pandas as pd
+
+    return blocks, pd.DataFrame(), {"margins.csv": table}
+
+
 def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], Table, dict]:
     runs = res.runs
     n_fail = int((runs["status"] != "ok").sum())
     now = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+    spec = spec_of(res)
+    if spec is not None:
+        return _margins_document(res, spec, fig_dir, now)
     cells = table2_cells(res)
     comps = comparisons(cells)
     t2, numbers = table2(cells)
@@ -122,7 +171,9 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         Para(
             f"Built {now} by dualarm {_version()} from {sources} — {len(runs)} run(s), {len(runs) - n_fail} ok, "
             f"{n_fail} failed. This report reads only what the runs wrote (their Parquet files and embedded "
-            "configs); nothing was simulated again."
+            "configs); nothing was simulated again. 'MODEL §n' is a section of the model this version of dualarm "
+            "simulates, copied beside this report:",
+            link=("model.md", "model.md"),
         ),
         Heading(2, "What agrees with the paper and what does not"),
         Para(text),
@@ -165,6 +216,8 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         blocks.append(Para("No run in this folder belongs to a scenario of the paper's Table 2."))
 
     blocks += mc_blocks
+    margin_blocks, margin_table = margins_section(res, fig_dir)
+    blocks += margin_blocks
     blocks += [Heading(2, "2. Every metric, per run"), TableBlock(metrics_table(res))]
     ok = runs[runs["status"] == "ok"]
     marginal = ok[ok["mu_req_max"].astype(float) > 1]
@@ -173,7 +226,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
             Para(
                 f"μ_req max > 1 in {len(marginal)} of {len(ok)} run(s) that held the object: the grasp needs a "
                 "friction coefficient above 1. A 5 N squeeze on a 1 kg object needs μ ≈ 1, a marginal grip "
-                "(MODEL §3, §10). Failed runs show μ_req = ∞ where the normal force reached zero."
+                "(MODEL §3). Failed runs show μ_req = ∞ where the normal force reached zero."
             )
         )
     blocks.append(
@@ -198,7 +251,8 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         )
     )
     blocks += _provenance(res)
-    return blocks, numbers, {"montecarlo_summary.csv": mc_summary, "montecarlo_paired.csv": mc_paired}
+    extra = {"montecarlo_summary.csv": mc_summary, "montecarlo_paired.csv": mc_paired, "margins.csv": margin_table}
+    return blocks, numbers, extra
 
 
 def build_report(
@@ -251,10 +305,13 @@ def build_report(
         (build / "report.html").write_text(
             to_html(blocks, f"dualarm report: {res.root.resolve().name}"), encoding="utf-8"
         )
-        numbers.to_csv(build / "table2.csv", index=False)
+        if len(numbers.columns):  # a margins study has no Table 2
+            numbers.to_csv(build / "table2.csv", index=False)
         for name, df in extra.items():
             if not df.empty:
                 df.to_csv(build / name, index=False)
+        if MODEL_DOC.is_file():  # the "MODEL §n" the report cites, as this dualarm version simulates it
+            shutil.copyfile(MODEL_DOC, build / MODEL_DOC.name)
         for path in build.rglob("*"):
             if path.is_file():
                 os.chmod(path, 0o666 & ~_umask())

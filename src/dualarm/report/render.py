@@ -2,7 +2,8 @@
 
 A document is a list of blocks:
 
-- :class:`Heading`, :class:`Para` (text; Markdown-style ``**bold**`` is not interpreted),
+- :class:`Heading`, :class:`Para` (text; Markdown-style ``**bold**`` is not interpreted;
+  an optional link, relative to the report's folder),
   :class:`Bullets`;
 - :class:`TableBlock` (a :class:`~dualarm.report.tables.Table`);
 - :class:`FigureBlock` (a PNG: linked relatively from Markdown, embedded as base64 in HTML);
@@ -29,6 +30,7 @@ class Heading:
 @dataclass
 class Para:
     text: str
+    link: tuple[str, str] | None = None  # (text, relative href) appended to the paragraph
 
 
 @dataclass
@@ -69,7 +71,7 @@ def to_markdown(blocks: list[Block], base: Path) -> str:
         if isinstance(b, Heading):
             out.append("#" * b.level + " " + b.text)
         elif isinstance(b, Para):
-            out.append(b.text)
+            out.append(b.text + (f" [{b.link[0]}]({b.link[1]})" if b.link else ""))
         elif isinstance(b, Bullets):
             out.append("\n".join(f"- {item}" for item in b.items))
         elif isinstance(b, TableBlock):
@@ -124,7 +126,8 @@ def to_html(blocks: list[Block], title: str) -> str:
         if isinstance(b, Heading):
             out.append(f"<h{b.level}>{html.escape(b.text)}</h{b.level}>")
         elif isinstance(b, Para):
-            out.append(f"<p>{html.escape(b.text)}</p>")
+            link = f' <a href="{html.escape(b.link[1])}">{html.escape(b.link[0])}</a>' if b.link else ""
+            out.append(f"<p>{html.escape(b.text)}{link}</p>")
         elif isinstance(b, Bullets):
             out.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in b.items) + "</ul>")
         elif isinstance(b, TableBlock):

@@ -120,6 +120,119 @@ def sweep_sentences(res: Results) -> list[str]:
     return out
 
 
+FAST_DROP_S = 0.0105  # [s] "3 of 5 SMC seeds at the paper's noise drop within 10.5 ms" (issue 11, before friction)
+
+
+def friction_sentences(res: Results) -> list[str]:
+    """Where the paper's claims stand with the friction-limited grasp (the objects' mu).
+
+    - The default object: how many paper-scenario runs held, and the largest slip.
+    - A scenario run with several objects (``object=low_friction,default,high_friction``):
+      its outcome at each mu, and which claims need the high-friction preset.
+    - The paper's noise over several seeds: how fast SMC and PD lose the object.
+    """
+    from dualarm.report.tables import scenario_of
+
+    runs = res.runs
+    if "slip1_mm" not in runs.columns or "cfg.object.mu" not in runs.columns:
+        return []
+    out: list[str] = []
+    rows = [(i, scenario_of(r)) for i, r in runs.iterrows()]
+    rows = [(i, sc) for i, sc in rows if sc is not None]
+    if not rows:
+        return []
+    paper = runs.loc[[i for i, _ in rows]].copy()
+    paper["base"] = [sc.label.split(" (object")[0] for _, sc in rows]
+    paper["mu"] = paper["cfg.object.mu"].astype(float)
+    paper["held"] = paper["status"] == "ok"
+    slip = paper[["slip1_mm", "slip2_mm"]].astype(float).max(axis=1)
+    default = paper[(paper["object"] == "default") & (paper["noise"].isin(["none", "encoder"]))]
+    if len(default):
+        mu = float(default["mu"].iloc[0])
+        held = default[default["held"]]
+        worst = slip.loc[held.index].idxmax() if len(held) else None
+        text = (
+            f"Friction-limited grasp (|F_t| <= μ F_n, μ = {sig(mu)} for the default object): {len(held)} of "
+            f"{len(default)} paper-scenario runs without the paper's own noise held the object"
+        )
+        if worst is not None:
+            w = paper.loc[worst]
+            limit = 1e3 * float(w.get("cfg.object.slip_limit", math.nan))
+            text += (
+                f"; the largest accumulated slip at a contact was {sig(slip.loc[worst])} mm ({w['base']}, "
+                f"{w['controller']}), against the {sig(limit)} mm that loses the grasp"
+            )
+        lost = default[~default["held"]]
+        if len(lost):
+            text += "; lost: " + ", ".join(f"{r['base']} {r['controller']} ({r['reason']})" for _, r in lost.iterrows())
+        out.append(text + ".")
+    # outcome by mu, for the scenarios run with more than one object
+    by = paper[paper["noise"].isin(["none", "encoder"])].groupby(["base", "controller"])
+    needs_high, holds_default, lost_low = [], [], []
+    for (base, ctrl), g in by:
+        if g["mu"].nunique() < 2:
+            continue
+        outcome = g.groupby("mu")["held"].all()
+        mus = sorted(outcome.index)
+        held_mus = [m for m in mus if outcome[m]]
+        label = f"{base} {ctrl}"
+        if not held_mus:
+            continue
+        lowest = held_mus[0]
+        dflt = g.loc[g["object"] == "default", "mu"]
+        mu_default = float(dflt.iloc[0]) if len(dflt) else math.nan
+        if not math.isnan(mu_default) and lowest > mu_default:
+            needs_high.append(f"{label} (holds from μ = {sig(lowest)})")
+        elif outcome[mus[0]] is np.False_ or not outcome[mus[0]]:
+            lost_low.append(f"{label} (lost at μ = {sig(mus[0])})")
+        else:
+            holds_default.append(label)
+    if needs_high or holds_default or lost_low:
+        parts = []
+        if holds_default:
+            parts.append(f"held at every μ run: {', '.join(holds_default)}")
+        if lost_low:
+            parts.append(f"held at the default μ but lost with the low-friction contact: {', '.join(lost_low)}")
+        parts.append(
+            "need the high-friction preset (object=high_friction): "
+            + (", ".join(needs_high) if needs_high else "none of the scenarios run, all of which hold at the default μ")
+        )
+        out.append("The paper's claims by grip: " + "; ".join(parts) + ".")
+    # the paper's noise over seeds: the drop times of SMC and PD
+    noisy = paper[(paper["noise"] == "gaussian_paper") & (paper["object"] == "default")]
+    if noisy["seed"].nunique() > 1:
+        texts = []
+        for ctrl in ("smc", "pd"):
+            g = noisy[noisy["controller"] == ctrl]
+            if g.empty:
+                continue
+            t = g["fail_time"].astype(float)
+            fast = int((t <= FAST_DROP_S).sum())
+            lost = int((~g["held"]).sum())
+            t_ok = t.dropna()
+            span = f", at {sig(1e3 * t_ok.min())} … {sig(1e3 * t_ok.max())} ms" if len(t_ok) else ""
+            texts.append(f"{ctrl.upper()} lost it in {lost} of {len(g)} seeds{span} ({fast} within 10.5 ms)")
+        if texts:
+            smc = noisy[noisy["controller"] == "smc"]["fail_time"].astype(float)
+            pdt = noisy[noisy["controller"] == "pd"]["fail_time"].astype(float)
+            verdict = ""
+            if len(smc) and len(pdt) and smc.notna().all() and pdt.notna().all():
+                ratio = smc.median() / pdt.median()
+                last = 1e3 * max(smc.max(), pdt.max())
+                verdict = (
+                    f"; SMC's median drop time is {sig(ratio)}× PD's ({sig(1e3 * smc.median())} against "
+                    f"{sig(1e3 * pdt.median())} ms)"
+                    + (
+                        f", but both lose the object within the first {sig(last)} ms of the run: at the paper's noise "
+                        "neither controller holds it, as before the friction-limited grasp"
+                        if last <= 50
+                        else ""
+                    )
+                )
+            out.append("At the paper's noise (σ² = 0.005 rad²) with friction: " + "; ".join(texts) + verdict + ".")
+    return out
+
+
 def _orders(x: float) -> str:
     return f"{math.log10(x):.0f}" if x > 0 and math.isfinite(x) else "?"
 
@@ -209,6 +322,7 @@ def summary(res: Results, comps: list[Comparison]) -> str:
             f"({hits} of {n} values equal within 1 %), so it may not be an independent result."
         )
     s += sweep_sentences(res)
+    s += friction_sentences(res)
     mu = res.runs.loc[res.runs["status"] == "ok", "mu_req_max"].astype(float)
     if len(mu):
         s.append(
@@ -224,4 +338,4 @@ def summary(res: Results, comps: list[Comparison]) -> str:
     return " ".join(s)
 
 
-__all__ = ["hold_errors", "path_lost_time", "shifted_copies", "summary", "sweep_sentences"]
+__all__ = ["friction_sentences", "hold_errors", "path_lost_time", "shifted_copies", "summary", "sweep_sentences"]

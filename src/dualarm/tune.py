@@ -1,0 +1,468 @@
+"""Equal-budget tuning of any controller's gains with Optuna (``dualarm-tune``).
+
+The protocol, the same for every controller (so that a comparison of tuned controllers is
+a comparison of controllers, not of tuning effort):
+
+- **Training set** (:data:`TRAINING`): circle and square, each under the payload step, the
+  model error, and both at once, all with encoder noise, seeds 0 and 1: 12 runs per trial,
+  run through the execution engine as one batch (:func:`dualarm.engine.execute`) on
+  persistent worker processes.
+- **Objectives** (both minimised): the worst-case total ISE over the 12 runs (the sum of the
+  six joints' ISE [rad² s]) and the worst-case chattering (total variation of the torques
+  per second [N m/s]). A run that loses the object makes the trial infeasible (Optuna's
+  ``constraints_func``: the number of lost runs must be 0); an infeasible trial is never chosen.
+- **Sampler**: Optuna's TPE (multivariate, seed 0, the same settings for every controller),
+  over each controller's search space (:attr:`dualarm.controllers.Unit.tuning`); the same
+  number of trials for every controller. Trials are asked in batches of ``--batch``
+  (default 4, TPE's constant liar keeps a batch apart) so that the workers stay busy.
+- **Storage**: Optuna's relational storage in SQLite (``<out>/tune/<preset>.db``). A tuning
+  run killed at any point resumes from it with every finished trial kept; the trials the
+  kill interrupted are marked failed and queued again with the same parameters.
+- **Choice** (:func:`choose`): among the feasible trials on the Pareto front, the one with
+  the lowest worst-case ISE whose worst-case chattering is within the common budget
+  :data:`CHATTER_BUDGET`; if none is, the one with the least chattering.
+- **Validation** (:data:`HELD_OUT`): the chosen gains and the defaults, on scenarios and
+  seeds not in the training set; the preset file records both scores.
+
+The result is a preset, ``conf/controller/<preset>_tuned.yaml``, with its provenance.
+
+Why Optuna's API and not Hydra's Optuna sweeper: ``hydra-optuna-sweeper`` 1.3.0 (its
+current release) pins ``optuna<3.0`` (2.10) and, on pip's resolution here, a ``hydra-core``
+release candidate (``pip install --dry-run hydra-optuna-sweeper==1.3.0``); Optuna 2.10 has
+neither multi-objective ``constraints_func`` for TPE nor the current storage API, and the
+sweeper would compose every trial's 12 jobs through Hydra, which is the cost the engine
+exists to avoid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dualarm.config import Config, ConfigError
+
+CHATTER_BUDGET = 3000.0
+"""[N m/s] The common chattering budget of :func:`choose` (total variation of the six torques per
+second, worst case over the training runs). The paper's sign SMC chatters at about 11,000 on the
+nominal circle, PD under encoder noise at about 7,600; a boundary-layer SMC at single digits
+without noise and about 4,000 with noise and model error."""
+
+ISE_COLS = [f"ise{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One run of a tuning or validation set: its config-group overrides (as on the command line) and seed."""
+
+    label: str
+    overrides: tuple[str, ...]
+    seed: int
+
+    def config(self, controller_preset: str) -> Config:
+        """The run's config with a controller preset (composed once per scenario; trials swap the gains)."""
+        from dualarm.cli.compose import compose
+
+        return compose([f"controller={controller_preset}", *self.overrides, "noise=encoder", f"sim.seed={self.seed}"])
+
+
+def _scenarios(items: Sequence[tuple[str, str]], seeds: Sequence[int]) -> tuple[Scenario, ...]:
+    return tuple(Scenario(f"{label},seed={s}", tuple(ovs.split()), s) for label, ovs in items for s in seeds)
+
+
+TRAINING = _scenarios(
+    [
+        (f"{path},{what}", f"path={path} {ovs}")
+        for path in ("circle", "square")
+        for what, ovs in (
+            ("payload_step", "disturbance=payload_step"),
+            ("model_error", "uncertainty=model_error"),
+            ("payload_step+model_error", "disturbance=payload_step uncertainty=model_error"),
+        )
+    ],
+    seeds=(0, 1),
+)
+"""The 12 training runs (2 paths x 3 conditions x 2 seeds), all with encoder noise."""
+
+HELD_OUT = _scenarios(
+    [
+        ("circle,force_pulse", "path=circle disturbance=force_pulse"),
+        ("square,force_pulse+model_error", "path=square disturbance=force_pulse uncertainty=model_error"),
+        ("circle,light+payload_step", "path=circle payload=light disturbance=payload_step"),
+        ("square,heavy", "path=square payload=heavy"),
+        ("circle,nominal", "path=circle"),
+        ("square,payload_step", "path=square disturbance=payload_step"),
+    ],
+    seeds=(100, 101),
+)
+"""12 held-out runs, all with encoder noise: a disturbance, payloads and seeds (100, 101) the training never saw."""
+
+
+@dataclass
+class Score:
+    """The scores of one set of gains on a set of runs."""
+
+    ise_worst: float
+    chatter_worst: float
+    lost: int
+    runs: int
+    ise_mean: float = math.nan
+
+    def as_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+
+def score(outcomes: Sequence[Any]) -> Score:
+    """Worst-case total ISE, worst-case chattering and lost runs of a batch's outcomes.
+
+    A lost run counts in ``lost``, and its (partial) ISE and chattering count in the worst
+    cases too; an outcome without metrics (an error) counts as lost.
+    """
+    ises, chats, lost = [], [], 0
+    for o in outcomes:
+        m = o.metrics
+        if m is None or o.status != "ok":
+            lost += 1
+        if m is not None:
+            ises.append(sum(m[c] for c in ISE_COLS))
+            chats.append(m["chattering"])
+    worst = max(ises) if ises else math.inf
+    return Score(
+        worst, max(chats) if chats else math.inf, lost, len(outcomes), sum(ises) / len(ises) if ises else math.inf
+    )
+
+
+# ---------------------------------------------------------------- the engine side
+
+
+class Runner:
+    """Runs sets of configs through the engine on persistent workers, into one study folder."""
+
+    def __init__(self, study_dir: Path, workers: int | None) -> None:
+        import os
+
+        from dualarm.engine import LocalPool
+
+        self.study_dir = Path(study_dir)
+        self.workers = max(1, int(workers or os.cpu_count() or 1))
+        self.pool = LocalPool(self.workers).start() if self.workers > 1 else None
+
+    def run(self, configs: Sequence[Config], names: Sequence[str]) -> list[Any]:
+        from dualarm.engine import Job, Plan, execute
+
+        jobs = [
+            Job(c, self.study_dir, n, timeseries=False, force=True, scenario=n.split(",")[0])
+            for c, n in zip(configs, names, strict=True)
+        ]
+        result = execute(Plan(jobs), self.workers, pool=self.pool, progress=False)
+        return result.outcomes
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def with_gains(cfg: Config, params: Mapping[str, float]) -> Config:
+    """A run's config with a trial's parameters as its controller's gains."""
+    from dualarm import controllers
+
+    changes = controllers.unit(cfg.controller.kind).tuning.gains(dict(params))
+    return dataclasses.replace(cfg, controller=dataclasses.replace(cfg.controller, **changes))
+
+
+def evaluate(runner: Runner, sets: Sequence[tuple[str, Sequence[Config]]]) -> list[Score]:
+    """Score each (tag, configs) set: one engine batch for all of them."""
+    configs, names = [], []
+    for tag, cfgs in sets:
+        for j, cfg in enumerate(cfgs):
+            configs.append(cfg)
+            names.append(f"{tag},{j:02d}")
+    outcomes = runner.run(configs, names)
+    out, i = [], 0
+    for _, cfgs in sets:
+        out.append(score(outcomes[i : i + len(cfgs)]))
+        i += len(cfgs)
+    return out
+
+
+# ---------------------------------------------------------------- Optuna
+
+
+def _objectives(s: Score) -> tuple[float, float]:
+    return s.ise_worst, s.chatter_worst
+
+
+def _constraint(trial: Any) -> Sequence[float]:
+    """Optuna's constraints_func: feasible when <= 0 (no run lost the object)."""
+    return (float(trial.user_attrs.get("lost", 1)),)
+
+
+def make_sampler(seed: int = 0) -> Any:
+    """The sampler every controller is tuned with (the same settings for all)."""
+    import optuna
+
+    return optuna.samplers.TPESampler(
+        seed=seed, multivariate=True, constant_liar=True, n_startup_trials=20, constraints_func=_constraint
+    )
+
+
+def open_study(storage: Path, name: str, seed: int = 0) -> Any:
+    """Create or load the Optuna study in SQLite; interrupted trials are failed and queued again."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage.parent.mkdir(parents=True, exist_ok=True)
+    study = optuna.create_study(
+        study_name=name,
+        storage=f"sqlite:///{storage}",
+        directions=["minimize", "minimize"],
+        sampler=make_sampler(seed),
+        load_if_exists=True,
+    )
+    running = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
+    for t in running:  # a previous process was killed while these ran: run their parameters again
+        study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
+        study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number}, skip_if_exists=False)
+    return study
+
+
+def complete_trials(study: Any) -> list[Any]:
+    import optuna
+
+    return study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+
+
+def choose(trials: Sequence[Any], budget: float = CHATTER_BUDGET) -> Any | None:
+    """The trial the preset takes (see the module docstring); None when no trial is feasible."""
+    feasible = [t for t in trials if t.user_attrs.get("lost", 1) == 0 and t.values is not None]
+    if not feasible:
+        return None
+
+    def dominated(a: Any) -> bool:
+        return any(
+            all(x <= y for x, y in zip(b.values, a.values, strict=True)) and b.values != a.values for b in feasible
+        )
+
+    front = [t for t in feasible if not dominated(t)]
+    within = [t for t in front if t.values[1] <= budget]
+    if within:
+        return min(within, key=lambda t: (t.values[0], t.number))
+    return min(front, key=lambda t: (t.values[1], t.number))
+
+
+@dataclass
+class TuneResult:
+    kind: str
+    preset: str
+    trials: int
+    best: Any | None
+    params: dict[str, float] = field(default_factory=dict)
+    train: Score | None = None
+    train_default: Score | None = None
+    held_out: Score | None = None
+    held_out_default: Score | None = None
+    seconds: float = 0.0
+
+
+def tune(
+    preset_name: str,
+    trials: int,
+    out: Path,
+    *,
+    workers: int | None = None,
+    batch: int = 4,
+    seed: int = 0,
+    validate: bool = True,
+    say: Any = print,
+) -> TuneResult:
+    """Tune the controller preset ``preset_name`` (e.g. ``smc_sat``) to ``trials`` complete trials.
+
+    Parameters
+    ----------
+    preset_name : str
+        A ``conf/controller`` preset: its kind's search space is tuned, its other fields kept.
+    trials : int
+        Complete trials wanted in the study (those from an earlier, interrupted run count).
+    out : path
+        Results root: the Optuna study goes to ``out/tune/<preset>.db``, the runs to
+        ``out/tune/<preset>/``.
+    workers, batch, seed, validate
+        Worker processes; trials asked at once; the sampler's seed; run the held-out set.
+    say : callable
+        Progress lines.
+    """
+    from dualarm import controllers
+
+    t0 = time.perf_counter()
+    train = [sc.config(preset_name) for sc in TRAINING]
+    kind = train[0].controller.kind
+    unit = controllers.unit(kind)
+    if unit.tuning is None:
+        raise ConfigError("controller", f"{kind!r} has no tuning search space (register it with tuning=...)")
+    study = open_study(Path(out) / "tune" / f"{preset_name}.db", preset_name, seed)
+    runner = Runner(Path(out) / "tune" / preset_name, workers)
+    try:
+        done = len(complete_trials(study))
+        if done:
+            say(f"resuming: {done} complete trial(s) in {Path(out) / 'tune' / f'{preset_name}.db'}")
+        while done < trials:
+            k = min(batch, trials - done)
+            asked = [study.ask(unit.tuning.distributions()) for _ in range(k)]
+            sets = [(f"trial{t.number:04d}", [with_gains(c, t.params) for c in train]) for t in asked]
+            for t, s in zip(asked, evaluate(runner, sets), strict=True):
+                for key, value in s.as_dict().items():
+                    t.set_user_attr(key, value)
+                study.tell(t, _objectives(s))
+            done = len(complete_trials(study))
+            best = choose(complete_trials(study))
+            shown = f"; chosen so far: ISE {best.values[0]:.3g}, chattering {best.values[1]:.3g}" if best else ""
+            say(f"[{done}/{trials}] trials ({time.perf_counter() - t0:.0f} s){shown}", flush=True)
+        best = choose(complete_trials(study))
+        result = TuneResult(kind, preset_name, done, best, dict(best.params) if best else {})
+        if best is not None:
+            keys = ("ise_worst", "chatter_worst", "lost", "runs", "ise_mean")
+            result.train = Score(**{k: best.user_attrs[k] for k in keys})
+            if validate:
+                held = [sc.config(preset_name) for sc in HELD_OUT]
+                result.train_default, result.held_out_default, result.held_out = evaluate(
+                    runner,
+                    [
+                        ("default-train", train),
+                        ("default-held", held),
+                        ("tuned-held", [with_gains(c, best.params) for c in held]),
+                    ],  # fmt: skip
+                )
+    finally:
+        runner.close()
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+# ---------------------------------------------------------------- the preset file
+
+
+def preset_yaml(result: TuneResult, preset: Config) -> str:
+    """The tuned preset: a ``conf/controller`` YAML with its provenance as comments."""
+    import dualarm
+    from dualarm import controllers
+
+    unit = controllers.unit(result.kind)
+    tuned = with_gains(preset, result.params).controller
+    fields = {f.name: getattr(tuned, f.name) for f in dataclasses.fields(tuned) if f.name not in ("name", "kind")}
+    defaults = {f.name: f.default for f in dataclasses.fields(type(tuned))}
+
+    def fmt(v: Any) -> str:
+        if isinstance(v, tuple):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        if isinstance(v, float):
+            return f"{v:.6g}"
+        return str(v)
+
+    def sc(s: Score | None) -> str:
+        if s is None:
+            return "not run"
+        return (
+            f"worst ISE {s.ise_worst:.4g} rad^2 s, worst chattering {s.chatter_worst:.4g} N m/s, lost {s.lost}/{s.runs}"
+        )
+
+    lines = [
+        f"# {result.preset} gains tuned by dualarm-tune {result.preset} --trials {result.trials} "
+        f"(dualarm {dualarm.__version__}, {_dt.date.today().isoformat()}).",
+        "# Objectives: worst-case total ISE and worst-case chattering over the training runs; a lost",
+        "# object is a hard constraint; chosen: the lowest ISE on the Pareto front within "
+        f"{CHATTER_BUDGET:g} N m/s of chattering",
+        "# (dualarm.tune.choose). Sampler: Optuna TPE (multivariate, seed 0), the same for every controller.",
+        f"# Training: {len(TRAINING)} runs, {', '.join(sorted({s.label.split(',seed=')[0] for s in TRAINING}))},",
+        f"#   encoder noise, seeds {sorted({s.seed for s in TRAINING})}.",
+        f"#   tuned:   {sc(result.train)}",
+        f"#   default: {sc(result.train_default)}",
+        f"# Held out: {len(HELD_OUT)} runs, {', '.join(s.label.split(',seed=')[0] for s in HELD_OUT[::2])},",
+        f"#   encoder noise, seeds {sorted({s.seed for s in HELD_OUT})}.",
+        f"#   tuned:   {sc(result.held_out)}",
+        f"#   default: {sc(result.held_out_default)}",
+        f"# Trial {result.best.number if result.best else '-'}: "
+        + ", ".join(f"{k}={v:.6g}" for k, v in sorted(result.params.items())),
+        "defaults:",
+        f"  - /schema/controller/{result.kind}@_here_",
+        "  - _self_",
+        f"name: {result.preset}_tuned",
+    ]
+    for k, v in fields.items():
+        if v != defaults.get(k) or k in unit.tuning.fields:
+            lines.append(f"{k}: {fmt(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-tune PRESET [--trials N] [--out DIR] [--jobs N] [--batch N] [--write-preset] [--no-validate]``."""
+    import argparse
+
+    from dualarm.cli.errors import BadInput, fail
+    from dualarm.locations import CONF_DIR
+
+    prog = "dualarm-tune"
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="Tune a controller preset's gains with Optuna on the common training set (12 runs per trial), "
+        "resumably (SQLite), then validate on held-out runs and optionally write conf/controller/<preset>_tuned.yaml.",
+    )
+    parser.add_argument("preset", help="controller preset to tune (conf/controller/<preset>.yaml), e.g. smc_sat")
+    parser.add_argument("--trials", type=int, default=200, help="complete trials to reach (default 200)")
+    parser.add_argument("--out", default="results", help="results root (default: results)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: one per core)")
+    parser.add_argument("--batch", type=int, default=4, help="trials asked at once (default 4)")
+    parser.add_argument("--seed", type=int, default=0, help="the sampler's seed (default 0: keep it for fair tuning)")
+    parser.add_argument("--no-validate", action="store_true", help="skip the held-out validation")
+    parser.add_argument(
+        "--write-preset", nargs="?", const=str(CONF_DIR / "controller"), default=None, metavar="DIR",
+        help="write <preset>_tuned.yaml (default DIR: the package's conf/controller)",
+    )  # fmt: skip
+    args = parser.parse_args(argv)
+    for name in ("trials", "batch"):
+        if getattr(args, name) < 1:
+            fail(f"--{name}: must be >= 1, got {getattr(args, name)}", prog=prog)
+    if args.jobs is not None and args.jobs < 1:
+        fail(f"--jobs: must be >= 1, got {args.jobs}", prog=prog)
+    try:
+        from dualarm.cli.compose import compose
+
+        preset = compose([f"controller={args.preset}"])
+    except (BadInput, ConfigError) as exc:
+        fail(str(exc), prog=prog)
+    try:
+        result = tune(args.preset, args.trials, Path(args.out), workers=args.jobs, batch=args.batch, seed=args.seed,
+                      validate=not args.no_validate, say=lambda *a, **k: print(*a, **k, file=sys.stdout))  # fmt: skip
+    except ConfigError as exc:
+        fail(str(exc), prog=prog)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted; the same command resumes (finished trials are kept)", file=sys.stderr)
+        raise SystemExit(130) from None
+    if result.best is None:
+        print(f"{prog}: no trial kept the object in every training run; nothing chosen", file=sys.stderr)
+        raise SystemExit(3)
+    print(f"{args.preset}: chosen trial {result.best.number} of {result.trials} in {result.seconds:.1f} s: "
+          + ", ".join(f"{k}={v:.4g}" for k, v in sorted(result.params.items())))  # fmt: skip
+    for label, tuned, default in (
+        ("training", result.train, result.train_default),
+        ("held out", result.held_out, result.held_out_default),
+    ):
+        if tuned is not None:
+            d = (
+                f" (default gains: {default.ise_worst:.3g}, {default.chatter_worst:.3g}, lost {default.lost})"
+                if default
+                else ""
+            )
+            print(f"  {label}: worst ISE {tuned.ise_worst:.3g} rad^2 s, worst chattering {tuned.chatter_worst:.3g} "
+                  f"N m/s, lost {tuned.lost}/{tuned.runs}{d}")  # fmt: skip
+    if args.write_preset:
+        folder = Path(args.write_preset)
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{args.preset}_tuned.yaml"
+        path.write_text(preset_yaml(result, preset))
+        print(f"preset: {path} (select it with controller={args.preset}_tuned)")

@@ -1,0 +1,245 @@
+"""Robustness margins (:mod:`dualarm.margins`): the estimate against known truths, and the study end to end.
+
+The estimate is checked on synthetic drop data drawn from a known logistic P(drop), so the
+true critical value is known exactly; the study runs through ``dualarm-study`` on a tiny
+grid, and its report and resume are checked.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.optimize import minimize
+
+from dualarm import margins as M
+
+BIN = Path(sys.executable).parent
+
+
+def _mle(u: np.ndarray, k: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Plain maximum-likelihood logistic fit (an independent optimiser: scipy's BFGS)."""
+
+    def nll(b):
+        eta = b[0] + b[1] * u
+        return -np.sum(k * -np.logaddexp(0, -eta) + (n - k) * -np.logaddexp(0, eta))
+
+    return minimize(nll, [0.0, 0.0], method="BFGS", options={"gtol": 1e-10}).x
+
+
+def _draw(rng, values, u0=-2.0, scale=0.2, log=True):
+    u = np.log10(values) if log else values
+    return rng.random(len(values)) < 1.0 / (1.0 + np.exp(-(u - u0) / scale))
+
+
+def test_firth_matches_maximum_likelihood_on_plenty_of_data():
+    # Firth's estimate differs from the MLE by O(1/n): with 8,000 runs the difference is
+    # ~1e-3 relative, so 2 % is a wide margin that still catches a wrong score or leverage.
+    rng = np.random.default_rng(0)
+    u = np.linspace(-2, 2, 9)
+    n = np.full(9, 900.0)
+    k = rng.binomial(900, 1 / (1 + np.exp(-(0.3 + 1.2 * u)))).astype(float)
+    firth = M.firth_logit(u, k, n)
+    mle = _mle(u, k, n)
+    np.testing.assert_allclose(firth, mle, rtol=0.02)
+    assert abs(firth[1] - 1.2) < 0.1  # and both recover the truth (slope s.e. ~0.03)
+
+
+def test_firth_is_finite_where_maximum_likelihood_diverges():
+    """Perfect separation (all hold below, all drop above): the MLE slope runs off, Firth's stays finite."""
+    u = np.log10([1e-5, 1e-4, 1.78e-4, 1e-3])
+    k = np.array([0.0, 0.0, 3.0, 3.0])
+    n = np.full(4, 3.0)
+    a, b = M.firth_logit(u, k, n)
+    assert math.isfinite(a) and 0 < b < 1e3
+    assert _mle(u, k, n)[1] > 5 * b  # the unpenalised fit keeps climbing
+    crossing = (math.log(0.05 / 0.95) - a) / b
+    assert u[0] < crossing < u[2]  # the 5 % point is below the first value that dropped
+
+
+def test_batched_fit_equals_one_at_a_time():
+    rng = np.random.default_rng(3)
+    u = np.linspace(0, 8, 9)
+    n = np.full(9, 16.0)
+    k = rng.binomial(16, np.linspace(0.0, 1.0, 9)[None, :], size=(5, 9)).astype(float)
+    batch = M.firth_logit(u, k, n)
+    one = np.array([M.firth_logit(u, row, n) for row in k])
+    np.testing.assert_allclose(batch, one, rtol=1e-8, atol=1e-10)  # the same iteration, to round-off
+
+
+def test_critical_value_covers_the_truth_at_the_stated_rate():
+    """40 synthetic margins studies (coarse grid, then refinement) of a known logistic P(drop).
+
+    The true 5 % point is ``10**(u0 + s logit(0.05))``. A 95 % interval covers it in 38 of
+    40 on average; fewer than 34 has probability below 0.5 % (binomial), so the check fails
+    for an interval that is too narrow (a point estimate, or the bootstrap spread alone on
+    a coarse grid) but not by chance. The estimate itself is within 30 % of the truth.
+    """
+    u0, s = -2.0, 0.2
+    truth = 10 ** (u0 + s * math.log(0.05 / 0.95))
+    cover, errors = 0, []
+    for rep in range(40):
+        rng = np.random.default_rng(rep)
+        v = np.repeat(np.logspace(-4, 0, 9), 16)
+        d = _draw(rng, v)
+        lo_hi = M.bracket(v, d, 0.05)
+        assert lo_hi is not None and lo_hi[0] < truth * 3 and lo_hi[1] > truth / 3
+        v2 = np.repeat(np.logspace(np.log10(lo_hi[0]), np.log10(lo_hi[1]), 6), 48)
+        vv, dd = np.concatenate([v, v2]), np.concatenate([d, _draw(rng, v2)])
+        c = M.critical(vv, dd, 0.05, "log")
+        assert c.censored == "" and c.low <= c.value <= c.high
+        cover += c.low <= truth <= c.high
+        errors.append(abs(math.log(c.value / truth)))
+    assert cover >= 34, cover
+    assert np.median(errors) < math.log(1.3)
+
+
+def test_censored_margins():
+    v = np.repeat([1.0, 2.0, 3.0], 10)
+    held = M.critical(v, np.zeros(v.size, bool))
+    assert held.censored == "above" and held.value == 3.0 and held.text().startswith("> 3")
+    lost = M.critical(v, np.ones(v.size, bool))
+    assert lost.censored == "below" and lost.value == 1.0 and lost.text().startswith("<= 1")
+
+
+def test_separated_outcomes_get_the_grid_spacing_as_their_interval():
+    """No seed-to-seed spread (every run at 2 holds, every run at 3 drops): the interval is the grid's."""
+    v = np.repeat([1.0, 2.0, 3.0, 4.0], 12)
+    d = v >= 3.0
+    c = M.critical(v, d)
+    assert c.low <= 2.0 and c.high >= 3.0 and c.censored == ""
+
+
+def test_drop_curve_counts_and_wilson_interval():
+    v = [1.0] * 10 + [2.0] * 10
+    d = [False] * 10 + [True] * 3 + [False] * 7
+    c = M.drop_curve(v, d)
+    assert list(c["runs"]) == [10, 10] and list(c["drops"]) == [0, 3]
+    # Wilson 95 % interval of 0/10: [0, 0.2775] (closed form z^2 / (n + z^2))
+    assert c["low"].iloc[0] == 0.0 and c["high"].iloc[0] == pytest.approx(1.96**2 / (10 + 1.96**2), rel=1e-3)
+
+
+def test_spec_is_checked():
+    good = {
+        "controllers": ["smc"],
+        "parameters": {"noise_sigma": {"set": "noise.sigma={v}", "range": [1e-5, 1e-1], "scale": "log"}},
+    }
+    spec = M.Spec.from_mapping(good)
+    assert spec.parameter("noise_sigma").read == "noise.sigma"  # read defaults to the key that is set
+    assert M.Spec.from_mapping(json.loads(spec.to_json())) == spec
+    bad = [
+        ({**good, "sedes": 3}, "unknown key 'sedes'"),
+        ({**good, "level": 1.5}, "level must be in (0, 1)"),
+        ({**good, "parameters": {"x": {"set": "noise.sigma=1", "range": [0, 1]}}}, "must contain {v}"),
+        ({**good, "parameters": {"x": {"set": "noise.sigma={v}", "range": [0, 1], "scale": "log"}}}, "log range"),
+        ({**good, "parameters": {"x": {"set": "noise.sigma={v}", "range": [2, 1]}}}, "low < high"),
+        ({**good, "parameters": {"x": {"set": "noise.sigma={v}", "range": [0, 1], "colour": 1}}}, "unknown key"),
+    ]
+    for data, message in bad:
+        with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            M.Spec.from_mapping(data)
+
+
+def test_a_parameter_reads_its_value_back_from_the_config():
+    p = M.Parameter("pulse", "disturbance.pulse_force=[0.0,0.0,-{v}]", "disturbance.pulse_force[2]", (1, 9), sign=-1)
+    assert p.override(2.5) == "disturbance.pulse_force=[0.0,0.0,-2.5]"
+    assert p.value_of({"disturbance.pulse_force": (0.0, 0.0, -2.5)}) == 2.5
+    assert p.grid(1, 9, 5) == [1.0, 3.0, 5.0, 7.0, 9.0]
+    log = M.Parameter("s", "noise.sigma={v}", "noise.sigma", (1e-4, 1e-2), scale="log")
+    assert log.grid(1e-4, 1e-2, 3) == [1e-4, 1e-3, 1e-2]
+
+
+def test_refinement_goes_where_the_curve_crosses():
+    spec = M.Spec.from_mapping(
+        {
+            "controllers": ["smc", "pd"],
+            "points": 5,
+            "seeds": 4,
+            "refine_points": 3,
+            "refine_seeds": 6,
+            "parameters": {"w": {"set": "disturbance.payload_step_weight={v}", "range": [0, 8]}},
+        }
+    )
+    first = M.coarse(spec)
+    assert len(first.jobs) == 2 * 5 * 4
+    # smc drops from 6 on, pd from 2 on; pd's lowest value 0 holds
+    rows = []
+    for _, ovs in first.jobs:
+        ctrl = ovs[0].split("=")[1]
+        w = float(next(o for o in ovs if o.startswith("disturbance.payload_step_weight=")).split("=")[1])
+        rows.append({"scenario": "w", "controller": ctrl, "cfg.disturbance.payload_step_weight": w,
+                     "status": "failed" if w >= (6 if ctrl == "smc" else 2) else "ok"})  # fmt: skip
+    stage = M.refine(spec, pd.DataFrame(rows))
+    values = {
+        (ovs[0], float(next(o for o in ovs if o.startswith("disturbance.payload")).split("=")[1]))
+        for _, ovs in stage.jobs
+    }
+    assert values == {("controller=smc", v) for v in (4.0, 5.0, 6.0)} | {("controller=pd", v) for v in (0.0, 1.0, 2.0)}
+    assert len(stage.jobs) == 2 * 3 * 6
+
+
+STUDY = """
+description: a tiny margins study for the tests
+margins:
+  controllers: [smc, pd]
+  base: path=circle timeseries=false rerun=off sim.duration=0.3
+  points: 3
+  seeds: 2
+  refine_points: 2
+  refine_seeds: 3
+  parameters:
+    noise_sigma:
+      set: noise.sigma={v}
+      overrides: noise=encoder
+      scale: log
+      range: [1.0e-5, 1.0e-1]
+      unit: rad
+"""
+
+
+def _study(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    return subprocess.run([str(BIN / "dualarm-study"), *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=600)  # fmt: skip
+
+
+def test_margins_study_end_to_end(tmp_path):
+    (tmp_path / "tiny_margins.yaml").write_text(STUDY)
+    proc = _study("tiny_margins", "--experiments", str(tmp_path), "--out", str(tmp_path), "--jobs", "2", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    folder = tmp_path / "tiny_margins"
+    from dualarm.io import read_metrics
+
+    metrics, problems = read_metrics(folder)
+    assert problems == []
+    coarse = 2 * 3 * 2
+    assert coarse <= len(metrics) <= coarse + 2 * 2 * 3
+    assert set(metrics["scenario"]) == {"noise_sigma"} and set(metrics["controller"]) == {"smc", "pd"}
+    assert (folder / M.SPEC_FILE).is_file()
+    # the failures past the margin are expected: counted, not listed one by one
+    assert "failed: " not in proc.stdout and "smc: critical" in proc.stdout
+    report = (folder / "report" / "report.md").read_text()
+    assert "## Robustness margins" in report and "figures/margins_noise_sigma.png" in report
+    assert "Table 2 rebuilt" not in report  # a margins study has its own report
+    table = pd.read_csv(folder / "report" / "margins.csv")
+    assert (
+        set(table["controller"]) == {"smc", "pd"}
+        and (table["runs"] == metrics.groupby("controller").size().min()).any()
+    )
+    # resume: nothing runs again
+    again = _study("tiny_margins", "--experiments", str(tmp_path), "--out", str(tmp_path), "--no-report", cwd=tmp_path)
+    assert again.returncode == 0 and " 0 simulated" in again.stdout, again.stdout[-2000:]
+
+
+def test_margins_study_rejects_a_bad_file(tmp_path):
+    (tmp_path / "bad.yaml").write_text(STUDY.replace("points: 3", "points: 1"))
+    proc = _study("bad", "--experiments", str(tmp_path), "--out", str(tmp_path), cwd=tmp_path)
+    assert proc.returncode == 2 and "margins: points must be >= 2, got 1" in proc.stderr
+    assert not (tmp_path / "bad").exists()
