@@ -13,7 +13,7 @@ are interleaved (in a new random order every repeat), so that the load of a shar
 machine hits them alike (warm-ups, which include starting the helper, are dropped); the
 verdict on the target uses the median of the per-repeat ratios. Four measurements:
 
-1. **The run** (the issue's figure): :func:`dualarm.runner.run_one` of ``Config()`` into
+1. **The run** (the issue's figure): :func:`dualarm.engine.run_one` of ``Config()`` into
    a temporary folder, i.e. what one ``dualarm`` run does once Python, Hydra and the
    compiled kernel are loaded: reachability check, sink, ``simulate``, Parquet time
    series and metrics, ``sink.close`` (which waits until ``recording.rrd`` is complete:
@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from dualarm import Config, simulate
-from dualarm.runner import run_one
+from dualarm.engine import run_one
 from dualarm.sinks import RerunConfig, make_sink, writer
 
 TARGET = 1.25  # issue 4: save costs less than 25 % over off on the default 5 s run

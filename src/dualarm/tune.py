@@ -7,10 +7,12 @@ a comparison of controllers, not of tuning effort):
   model error, and both at once, all with encoder noise, seeds 0 and 1: 12 runs per trial,
   run through the execution engine as one batch (:func:`dualarm.engine.execute`) on
   persistent worker processes.
-- **Objectives** (both minimised): the worst-case total ISE over the 12 runs (the sum of the
-  six joints' ISE [rad² s]) and the worst-case chattering (total variation of the torques
-  per second [N m/s]). A run that loses the object makes the trial infeasible (Optuna's
-  ``constraints_func``: the number of lost runs must be 0); an infeasible trial is never chosen.
+- **Objective**: the worst-case total ISE over the 12 runs (the sum of the six joints' ISE
+  [rad² s]), minimised, under two constraints (Optuna's trial constraints, feasible when
+  <= 0): no run may lose the object, and the worst-case chattering (total variation of the
+  torques per second [N m/s]) may not exceed the common budget :data:`CHATTER_BUDGET`. This
+  is the documented scalarisation of the two criteria: tracking, at a chattering every
+  controller is held to. Both numbers of every trial are kept in the study.
 - **Sampler**: Optuna's TPE (multivariate, seed 0, the same settings for every controller),
   over each controller's search space (:attr:`dualarm.controllers.Unit.tuning`); the same
   number of trials for every controller. Trials are asked in batches of ``--batch``
@@ -18,9 +20,8 @@ a comparison of controllers, not of tuning effort):
 - **Storage**: Optuna's relational storage in SQLite (``<out>/tune/<preset>.db``). A tuning
   run killed at any point resumes from it with every finished trial kept; the trials the
   kill interrupted are marked failed and queued again with the same parameters.
-- **Choice** (:func:`choose`): among the feasible trials on the Pareto front, the one with
-  the lowest worst-case ISE whose worst-case chattering is within the common budget
-  :data:`CHATTER_BUDGET`; if none is, the one with the least chattering.
+- **Choice** (:func:`choose`): the feasible trial with the lowest worst-case ISE; if no trial
+  kept both constraints, the one with the least chattering among those that lost nothing.
 - **Validation** (:data:`HELD_OUT`): the chosen gains and the defaults, on scenarios and
   seeds not in the training set; the preset file records both scores.
 
@@ -29,9 +30,8 @@ The result is a preset, ``conf/controller/<preset>_tuned.yaml``, with its proven
 Why Optuna's API and not Hydra's Optuna sweeper: ``hydra-optuna-sweeper`` 1.3.0 (its
 current release) pins ``optuna<3.0`` (2.10) and, on pip's resolution here, a ``hydra-core``
 release candidate (``pip install --dry-run hydra-optuna-sweeper==1.3.0``); Optuna 2.10 has
-neither multi-objective ``constraints_func`` for TPE nor the current storage API, and the
-sweeper would compose every trial's 12 jobs through Hydra, which is the cost the engine
-exists to avoid.
+neither constrained multi-objective TPE nor the current storage API, and the sweeper would
+compose every trial's 12 jobs through Hydra, which is the cost the engine exists to avoid.
 """
 
 from __future__ import annotations
@@ -95,13 +95,14 @@ HELD_OUT = _scenarios(
         ("circle,force_pulse", "path=circle disturbance=force_pulse"),
         ("square,force_pulse+model_error", "path=square disturbance=force_pulse uncertainty=model_error"),
         ("circle,light+payload_step", "path=circle payload=light disturbance=payload_step"),
-        ("square,heavy", "path=square payload=heavy"),
+        ("square,light", "path=square payload=light"),
         ("circle,nominal", "path=circle"),
         ("square,payload_step", "path=square disturbance=payload_step"),
     ],
     seeds=(100, 101),
 )
-"""12 held-out runs, all with encoder noise: a disturbance, payloads and seeds (100, 101) the training never saw."""
+"""12 held-out runs, all with encoder noise: a disturbance, a payload and seeds (100, 101) the training never saw.
+(Not the heavy payload: 2 kg needs mu >= 1.96 with a 5 N squeeze, so it slips whatever the gains.)"""
 
 
 @dataclass
@@ -194,22 +195,11 @@ def evaluate(runner: Runner, sets: Sequence[tuple[str, Sequence[Config]]]) -> li
 # ---------------------------------------------------------------- Optuna
 
 
-def _objectives(s: Score) -> tuple[float, float]:
-    return s.ise_worst, s.chatter_worst
-
-
-def _constraint(trial: Any) -> Sequence[float]:
-    """Optuna's constraints_func: feasible when <= 0 (no run lost the object)."""
-    return (float(trial.user_attrs.get("lost", 1)),)
-
-
 def make_sampler(seed: int = 0) -> Any:
     """The sampler every controller is tuned with (the same settings for all)."""
     import optuna
 
-    return optuna.samplers.TPESampler(
-        seed=seed, multivariate=True, constant_liar=True, n_startup_trials=20, constraints_func=_constraint
-    )
+    return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True, n_startup_trials=20)
 
 
 def open_study(storage: Path, name: str, seed: int = 0) -> Any:
@@ -221,7 +211,7 @@ def open_study(storage: Path, name: str, seed: int = 0) -> Any:
     study = optuna.create_study(
         study_name=name,
         storage=f"sqlite:///{storage}",
-        directions=["minimize", "minimize"],
+        direction="minimize",
         sampler=make_sampler(seed),
         load_if_exists=True,
     )
@@ -239,21 +229,14 @@ def complete_trials(study: Any) -> list[Any]:
 
 
 def choose(trials: Sequence[Any], budget: float = CHATTER_BUDGET) -> Any | None:
-    """The trial the preset takes (see the module docstring); None when no trial is feasible."""
-    feasible = [t for t in trials if t.user_attrs.get("lost", 1) == 0 and t.values is not None]
-    if not feasible:
+    """The trial the preset takes (see the module docstring); None when every trial lost the object."""
+    held = [t for t in trials if t.user_attrs.get("lost", 1) == 0 and t.value is not None]
+    if not held:
         return None
-
-    def dominated(a: Any) -> bool:
-        return any(
-            all(x <= y for x, y in zip(b.values, a.values, strict=True)) and b.values != a.values for b in feasible
-        )
-
-    front = [t for t in feasible if not dominated(t)]
-    within = [t for t in front if t.values[1] <= budget]
+    within = [t for t in held if t.user_attrs["chatter_worst"] <= budget]
     if within:
-        return min(within, key=lambda t: (t.values[0], t.number))
-    return min(front, key=lambda t: (t.values[1], t.number))
+        return min(within, key=lambda t: (t.value, t.number))
+    return min(held, key=lambda t: (t.user_attrs["chatter_worst"], t.number))
 
 
 @dataclass
@@ -318,10 +301,15 @@ def tune(
             for t, s in zip(asked, evaluate(runner, sets), strict=True):
                 for key, value in s.as_dict().items():
                     t.set_user_attr(key, value)
-                study.tell(t, _objectives(s))
+                t.set_constraint("lost_runs", float(s.lost))  # feasible when <= 0: no run lost the object
+                t.set_constraint("chattering_over_budget", s.chatter_worst - CHATTER_BUDGET)
+                study.tell(t, s.ise_worst)
             done = len(complete_trials(study))
             best = choose(complete_trials(study))
-            shown = f"; chosen so far: ISE {best.values[0]:.3g}, chattering {best.values[1]:.3g}" if best else ""
+            shown = ""
+            if best:
+                chat = best.user_attrs["chatter_worst"]
+                shown = f"; chosen so far: worst ISE {best.value:.3g} rad^2 s, chattering {chat:.3g} N m/s"
             say(f"[{done}/{trials}] trials ({time.perf_counter() - t0:.0f} s){shown}", flush=True)
         best = choose(complete_trials(study))
         result = TuneResult(kind, preset_name, done, best, dict(best.params) if best else {})
@@ -374,10 +362,9 @@ def preset_yaml(result: TuneResult, preset: Config) -> str:
     lines = [
         f"# {result.preset} gains tuned by dualarm-tune {result.preset} --trials {result.trials} "
         f"(dualarm {dualarm.__version__}, {_dt.date.today().isoformat()}).",
-        "# Objectives: worst-case total ISE and worst-case chattering over the training runs; a lost",
-        "# object is a hard constraint; chosen: the lowest ISE on the Pareto front within "
-        f"{CHATTER_BUDGET:g} N m/s of chattering",
-        "# (dualarm.tune.choose). Sampler: Optuna TPE (multivariate, seed 0), the same for every controller.",
+        "# Objective: the worst-case total ISE over the training runs, under two constraints: no run",
+        f"# loses the object, worst-case chattering <= {CHATTER_BUDGET:g} N m/s (dualarm.tune). Sampler: Optuna TPE",
+        "# (multivariate, seed 0), the same for every controller, the same number of trials.",
         f"# Training: {len(TRAINING)} runs, {', '.join(sorted({s.label.split(',seed=')[0] for s in TRAINING}))},",
         f"#   encoder noise, seeds {sorted({s.seed for s in TRAINING})}.",
         f"#   tuned:   {sc(result.train)}",

@@ -48,8 +48,8 @@ def _tuned(p: dict[str, float]) -> dict:
     return {"omega": (p["omega"],) * 3, "zeta": (p["zeta"],) * 3}
 
 
-#: dualarm-tune's search space: one outer-loop bandwidth and damping ratio for every joint.
-TUNING = Tuning({"omega": (5.0, 150.0, True), "zeta": (0.4, 2.0, False)}, _tuned, ("omega", "zeta"))
+#: dualarm-tune's search space: one outer-loop bandwidth and damping ratio for every joint (omega T_s <= 0.4).
+TUNING = Tuning({"omega": (5.0, 400.0, True), "zeta": (0.3, 2.0, False)}, _tuned, ("omega", "zeta"))
 
 UNIT = register(
     "ctc",

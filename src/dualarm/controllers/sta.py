@@ -61,7 +61,7 @@ def _tuned(p: dict[str, float]) -> dict:
 
 
 #: dualarm-tune's search space: the surface slope and both super-twisting gains, one for every joint.
-TUNING = Tuning({"lam": (5.0, 100.0, True), "k1": (1.0, 100.0, True), "k2": (10.0, 3000.0, True)}, _tuned,
+TUNING = Tuning({"lam": (5.0, 200.0, True), "k1": (1.0, 100.0, True), "k2": (10.0, 3000.0, True)}, _tuned,
                 ("lam", "k1", "k2"))  # fmt: skip
 
 UNIT = register(

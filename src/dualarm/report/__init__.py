@@ -27,7 +27,11 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+import pandas as pd
+
 from dualarm.locations import MODEL_DOC
+from dualarm.report.comparison import headline as comparison_headline
+from dualarm.report.comparison import section as comparison_section
 from dualarm.report.figures import all_figures
 from dualarm.report.load import CHOICES, ReportError, Results, load
 from dualarm.report.margins import margins_section, spec_of
@@ -144,8 +148,6 @@ def _margins_document(res: Results, spec, fig_dir: Path, now: str) -> tuple[list
         blocks.append(
             Details(f"commands ({len(commands)})", "\n".join(commands[:20]) + ("\n..." if len(commands) > 20 else ""))
         )
-    import pandas as pd
-
     return blocks, pd.DataFrame(), {"margins.csv": table}
 
 
@@ -161,10 +163,16 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     t2, numbers = table2(cells)
     figs = all_figures(res, cells, fig_dir)  # first: an unreadable time series lands in res.problems
     text = summary(res, comps)
-    mc_blocks, mc_summary, mc_paired = montecarlo_section(res, fig_dir)
+    cmp_blocks, cmp_table = comparison_section(res)
+    if cmp_blocks:  # a comparison of tuned controllers: its paired tables replace the Monte Carlo ones
+        mc_blocks, mc_summary, mc_paired = cmp_blocks, pd.DataFrame(), pd.DataFrame()
+    else:
+        mc_blocks, mc_summary, mc_paired = montecarlo_section(res, fig_dir)
     mc_text = mc_summary_sentence(mc_paired)
     if mc_text:
         text += " " + mc_text
+    if cmp_blocks:
+        text += " " + " ".join(comparison_headline(cmp_table, res.runs))
     sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),
@@ -251,7 +259,12 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         )
     )
     blocks += _provenance(res)
-    extra = {"montecarlo_summary.csv": mc_summary, "montecarlo_paired.csv": mc_paired, "margins.csv": margin_table}
+    extra = {
+        "montecarlo_summary.csv": mc_summary,
+        "montecarlo_paired.csv": mc_paired,
+        "margins.csv": margin_table,
+        "comparison.csv": cmp_table,
+    }
     return blocks, numbers, extra
 
 

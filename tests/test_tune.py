@@ -1,0 +1,160 @@
+"""Equal-budget tuning (:mod:`dualarm.tune`, ``dualarm-tune``): the choice rule, the preset file,
+resuming a killed run from its SQLite study, and the command end to end.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import optuna
+import pytest
+import yaml
+
+from dualarm import controllers, tune
+from dualarm.cli.compose import compose
+
+BIN = Path(sys.executable).parent
+
+
+def _trial(number, ise, chatter, lost=0, **params):
+    return SimpleNamespace(number=number, value=ise, user_attrs={"lost": lost, "chatter_worst": chatter}, params=params)
+
+
+def test_choose_takes_the_lowest_ise_within_the_chattering_budget():
+    trials = [
+        _trial(0, 1e-6, 9000.0),  # best ISE, but chatters past the budget
+        _trial(1, 3e-6, 2000.0),  # within the budget, lowest ISE there: chosen
+        _trial(2, 4e-6, 2500.0),
+        _trial(3, 5e-6, 100.0),
+        _trial(4, 1e-7, 10.0, lost=1),  # better on both, but lost the object: never chosen
+    ]
+    assert tune.choose(trials, budget=3000.0).number == 1
+    # nothing within the budget: the least chattering trial that lost nothing
+    assert tune.choose([trials[0], _trial(5, 2e-6, 8000.0), trials[4]], budget=3000.0).number == 5
+    assert tune.choose([_trial(0, 1e-6, 1.0, lost=2)]) is None
+
+
+def test_every_builtin_controller_has_a_search_space_that_builds_valid_gains():
+    for kind in ("smc", "pd", "ctc", "sta"):
+        unit = controllers.unit(kind)
+        assert unit.tuning is not None, kind
+        for corner in ("low", "high"):
+            params = {k: (lo if corner == "low" else hi) for k, (lo, hi, _) in unit.tuning.space.items()}
+            cfg = tune.with_gains(compose([f"controller={kind}"]), params)  # validated by the gains dataclass
+            assert type(cfg.controller) is unit.config
+            assert set(unit.tuning.gains(params)) == set(unit.tuning.fields)
+
+
+def test_pd_search_space_reaches_the_reflected_load():
+    """The issue's point: PD's joint-3 gains may assume the object's reflected inertia (~0.17 kg m^2)."""
+    gains = controllers.unit("pd").tuning.gains({"omega": 100.0, "zeta": 1.0, "m3": 0.17})
+    assert gains["kp"][2] == pytest.approx(0.17 * 100.0**2) and gains["kd"][2] == pytest.approx(2 * 0.17 * 100.0)
+    lo, hi, _ = controllers.unit("pd").tuning.space["m3"]
+    assert lo <= 0.045 and hi >= 0.17
+
+
+def test_training_and_held_out_sets_do_not_overlap():
+    train = {(sc.overrides, sc.seed) for sc in tune.TRAINING}
+    held = {(sc.overrides, sc.seed) for sc in tune.HELD_OUT}
+    assert len(tune.TRAINING) == 12 and len(tune.HELD_OUT) == 12 and not train & held
+    assert not {sc.seed for sc in tune.TRAINING} & {sc.seed for sc in tune.HELD_OUT}
+    cfg = tune.TRAINING[0].config("pd")
+    assert cfg.noise.name == "encoder" and cfg.controller.kind == "pd"
+
+
+def test_the_preset_file_composes_to_the_tuned_gains(tmp_path):
+    preset = compose(["controller=ctc"])
+    params = {"omega": 42.0, "zeta": 0.8}
+    best = SimpleNamespace(number=7)
+    score = tune.Score(1e-5, 100.0, 0, 12, 5e-6)
+    result = tune.TuneResult("ctc", "ctc", 20, best, params, score, score, score, score)
+    conf = tmp_path / "conf" / "controller"
+    conf.mkdir(parents=True)
+    (conf / "ctc_tuned.yaml").write_text(tune.preset_yaml(result, preset))
+    text = (conf / "ctc_tuned.yaml").read_text()
+    assert "--trials 20" in text and "Trial 7: omega=42, zeta=0.8" in text and "Held out: 12 runs" in text
+    data = yaml.safe_load(text)
+    assert data["name"] == "ctc_tuned" and data["omega"] == [42.0, 42.0, 42.0]
+    out = subprocess.run(
+        [str(BIN / "dualarm"), "--cfg", "job", "controller=ctc_tuned",
+         f"hydra.searchpath=[file://{tmp_path / 'conf'}]"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "name: ctc_tuned" in out.stdout and "42.0" in out.stdout
+
+
+def _complete(db: Path, name: str) -> list:
+    if not db.exists():
+        return []
+    try:
+        study = optuna.load_study(study_name=name, storage=f"sqlite:///{db}")
+    except Exception:  # being created
+        return []
+    return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+
+
+def test_a_killed_tuning_run_resumes_with_its_trials_intact(tmp_path):
+    """Kill dualarm-tune mid-run (SIGKILL, no clean-up), run it again: every finished trial is kept as
+    it was, the interrupted ones are run again with their parameters, and it reaches the count asked."""
+    db = tmp_path / "tune" / "ctc.db"
+    args = [str(BIN / "dualarm-tune"), "ctc", "--trials", "60", "--out", str(tmp_path), "--jobs", "2", "--batch", "2",
+            "--no-validate"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 240
+    while len(_complete(db, "ctc")) < 6:
+        assert proc.poll() is None and time.monotonic() < deadline, "the tuning run ended or stalled"
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {t.number: (t.params, t.values) for t in _complete(db, "ctc")}
+    assert len(before) >= 6
+    target = len(before) + 4
+    again = subprocess.run([*args[:3], str(target), *args[4:]], capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"resuming: {len(before)} complete trial(s)" in again.stdout
+    after = _complete(db, "ctc")
+    assert len(after) == target
+    assert all(before[t.number] == (t.params, t.values) for t in after if t.number in before)  # intact
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{db}")
+    assert not [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]
+    requeued = [t for t in study.trials if "requeued_from" in t.user_attrs]
+    killed = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL]
+    assert len(requeued) == len(killed)  # every interrupted trial's parameters were queued again
+    for t in requeued:
+        assert t.params == study.trials[t.user_attrs["requeued_from"]].params
+
+
+def test_tune_end_to_end_writes_a_preset(tmp_path):
+    out = subprocess.run(
+        [str(BIN / "dualarm-tune"), "smc_sat", "--trials", "4", "--out", str(tmp_path), "--jobs", "2",
+         "--write-preset", str(tmp_path / "presets")],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "training: worst ISE" in out.stdout and "held out: worst ISE" in out.stdout
+    data = yaml.safe_load((tmp_path / "presets" / "smc_sat_tuned.yaml").read_text())
+    assert data["name"] == "smc_sat_tuned" and data["switching"] == "sat" and len(data["lam"]) == 3
+    # the runs went through the engine into one study folder
+    from dualarm.io import read_metrics
+
+    metrics, problems = read_metrics(tmp_path / "tune" / "smc_sat")
+    assert problems == [] and len(metrics) >= 4 * 12
+
+
+def test_bad_input_is_refused(tmp_path):
+    for argv, message in (
+        (["nosuch"], "nosuch"),
+        (["pd", "--trials", "0"], "--trials: must be >= 1"),
+        (["pd", "--jobs", "0"], "--jobs: must be >= 1"),
+    ):
+        out = subprocess.run([str(BIN / "dualarm-tune"), *argv, "--out", str(tmp_path)], capture_output=True,
+                             text=True, timeout=120)  # fmt: skip
+        assert out.returncode == 2 and message in out.stderr, (argv, out.stderr)
+    assert not (tmp_path / "tune").exists()
