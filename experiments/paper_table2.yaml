@@ -1,5 +1,5 @@
 description: |
-  The grid of the paper's Table 2 (MODEL §6): the circle and the square, each with SMC (sign, the
+  The grid of the paper's Table 2 (docs/model.md §6): the circle and the square, each with SMC (sign, the
   paper's) and PD, nominal; then SMC and PD on the circle under the 1 N payload step, under
   encoder noise (sigma = 1e-4 rad) and under the paper's own noise (sigma^2 = 0.005 rad^2, five
   seeds). The grasp is held by friction (mu = 1.5): the nominal and payload-step runs are repeated

@@ -20,7 +20,7 @@ import yaml
 
 from dualarm import io
 from dualarm.engine import EXIT_FAILED_RUNS
-from dualarm.locations import METRICS, TIMESERIES
+from dualarm.locations import CONF_DIR, METRICS, TIMESERIES
 
 BIN = Path(sys.executable).parent
 TINY = "sim.duration=0.02"  # 21 control steps
@@ -223,7 +223,8 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
     cfg = yaml.safe_load(proc.stdout)
     assert cfg["path"]["kind"] == "square" and cfg["payload"]["mass"] == 2.0
     help_ = dualarm("--help", cwd=tmp_path)
-    assert help_.returncode == 0 and "controller: ctc, pd, smc, smc_sat, smc_tanh, sta" in help_.stdout
+    presets = ", ".join(sorted(p.stem for p in (CONF_DIR / "controller").glob("*.yaml")))  # the tuned ones too
+    assert help_.returncode == 0 and f"controller: {presets}" in help_.stdout
     assert "schema/" not in help_.stdout  # the controllers' schemas are not choices
     assert "recording.rrd" in help_.stdout and "metrics.parquet" in help_.stdout
     info = subprocess.run([sys.executable, "-m", "dualarm", "--info", "plugins"], cwd=tmp_path, capture_output=True,

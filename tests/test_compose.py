@@ -82,8 +82,17 @@ def test_combinations_match_hydra(planner, hydra_compose):
 
 
 def test_the_python_api_composes_like_the_command_line(hydra_compose):
+    import dualarm
+    from dualarm import Config, ConfigError
+
     cfg = compose_config(["path=square", "controller=pd", "noise=encoder"])
     assert cfg == hydra_compose(["path=square", "controller=pd", "noise=encoder"]).config
+    # the package's own entry point, and presets by name in replace()
+    assert dualarm.compose(["path=square", "controller=pd", "noise=encoder"]) == cfg
+    assert Config().replace(path="square", controller="pd", noise="encoder") == cfg
+    assert Config().replace(path=dict(kind="square")).path.name == "square"  # named by its kind, not "circle"
+    with pytest.raises(ConfigError, match="controller: no such option; available: .*pd_tuned"):
+        Config().replace(controller="nosuch")
 
 
 @pytest.mark.parametrize(

@@ -115,7 +115,13 @@ def test_table2_rows_and_columns(sweep):
     rows = table2_of(sweep / REPORT / "report.md")
     header = list(rows[0])
     thetas = [f"θ{j}" for j in JOINTS]
-    assert header == ["Scenario", "Controller", "n"] + [f"{t} ours" for t in thetas] + [f"{t} paper" for t in thetas]
+    # ours beside the paper's for each joint, in one notation (3 significant digits, scientific)
+    assert header == ["Scenario", "Controller", "n"] + [f"{t} {who}" for t in thetas for who in ("ours", "paper")]
+    for r in rows:
+        for k in [k for k in r if k.startswith("θ")]:
+            assert r[k] in ("—", "") or "dropped" in r[k] or re.fullmatch(r"-?\d(\.\d{1,2})?e[+-]\d+", r[k]), (k, r[k])
+    csv = pd.read_csv(sweep / REPORT / "table2.csv")
+    assert "ise11 [rad^2 s]" in csv.columns and "paper theta11 [1e-3 rad^2 s]" in csv.columns  # units in the header
     got = [(r["Scenario"], r["Controller"], r["n"]) for r in rows]
     expected = [
         ("circle, nominal", "smc", "1"),
@@ -164,7 +170,7 @@ def test_ise_equals_recomputed_from_timeseries(sweep):
             sel = sel[np.isclose(sel["eps"], float(variant.split("=")[1]), rtol=1e-9)]
         assert len(sel) == row["n"] and (sel["status"] == "ok").all()
         expect = _recomputed(sweep, list(sel["run_dir"]))
-        got = row[[f"ise{j}" for j in JOINTS]].to_numpy(dtype=float)
+        got = row[[f"ise{j} [rad^2 s]" for j in JOINTS]].to_numpy(dtype=float)
         # Same trapezoid sums over the same stored float64 samples: only the order of the
         # mean's additions can differ, a few ulp.
         np.testing.assert_allclose(got, expect, rtol=1e-12, atol=0)
@@ -195,8 +201,12 @@ def test_paper_values_shown_unchanged(sweep):
             assert all(r[f"θ{j} paper"] == "—" for j in JOINTS)  # smc_sat has no paper row
             continue
         for j in JOINTS:
-            want = printed[(key, ctrl)][f"theta{j}"] or "—"
-            assert r[f"θ{j} paper"] == want, (key, ctrl, j)
+            want = printed[(key, ctrl)][f"theta{j}"]
+            if not want:
+                assert r[f"θ{j} paper"] == "—", (key, ctrl, j)  # the paper's gap stays a gap
+                continue
+            # shown to 3 significant digits: within half a unit of the 3rd digit of the printed value
+            assert float(r[f"θ{j} paper"]) == pytest.approx(float(want), rel=5e-3), (key, ctrl, j)
         seen += 1
     assert seen == 9  # 4 scenarios x SMC, PD, plus PD at the paper noise level
 
@@ -208,7 +218,7 @@ def test_ratio_and_verdict_follow_the_numbers(sweep):
     numbers = pd.read_csv(sweep / REPORT / "table2.csv")
     smc = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "smc")].iloc[0]
     pd_ = numbers[(numbers["scenario"] == "circle, nominal") & (numbers["controller"] == "pd")].iloc[0]
-    ratio = np.array([smc[f"ise{j}"] / pd_[f"ise{j}"] for j in JOINTS])
+    ratio = np.array([smc[f"ise{j} [rad^2 s]"] / pd_[f"ise{j} [rad^2 s]"] for j in JOINTS])
     shown = np.array([float(x) for x in rows["circle, nominal"][1:7]])
     np.testing.assert_allclose(shown, ratio, rtol=5e-3)  # 3 significant digits shown
     # Paper ratio of circle theta12: 0.053 / 0.0005 = 106, printed with 3 digits.
@@ -235,7 +245,7 @@ def test_failed_run_shown_as_dropped(sweep):
     assert len(per_run) - 1 == len(metrics)  # every run has a row, the failed one included
     assert "lost the object" in text.split("## 1.")[0]  # the summary says so
     html = (sweep / REPORT / "report.html").read_text(encoding="utf-8")
-    assert f'<td colspan="6" class="dropped">dropped at t = {sig(t_fail, 5)} s</td>' in html
+    assert f'<td class="dropped">dropped at t = {sig(t_fail, 5)} s</td>' in html
 
 
 def test_figures_are_valid_pngs(sweep):
@@ -314,7 +324,7 @@ def test_missing_and_skipped_are_listed(sweep, tmp_path):
         if r["Scenario"] == "square, nominal" and r["Controller"] == "pd"
     )  # fmt: skip
     assert row["n"] == "0" and row["θ11 ours"] == "missing (not run)"
-    assert row["θ11 paper"] == "2280" and row["θ22 paper"] == "—"  # the paper's values and gap still shown
+    assert row["θ11 paper"] == "2.28e+3" and row["θ22 paper"] == "—"  # the paper's values and gap still shown
     assert "skipped" in text and "garbage" in text
     # The run whose row was lost still has its folder: listed as an interrupted run.
     assert "interrupted" in text and gone in text
@@ -365,7 +375,11 @@ def test_sig_is_positional():
     assert sig(3.2158e-4) == "0.000322"
     assert sig(1937.96) == "1940"
     assert sig(3.114e-10) == "3.11e-10"  # tiny ISE values in scientific notation
+    assert sig(1.0e-6) == "1e-6" and sig(1.04e-6) == "1.04e-6"  # no dangling point ("1.e-6")
     assert sig(math.nan) == "—"
+    from dualarm.report.tables import sci
+
+    assert [sci(5e-4), sci(21.18), sci(3.2158e-4), sci(7366.5)] == ["5e-4", "2.12e+1", "3.22e-4", "7.37e+3"]
 
 
 def test_hydra_callback_builds_the_report_in_the_study_folder(sweep, tmp_path):
@@ -387,3 +401,28 @@ def test_hydra_callback_builds_the_report_in_the_study_folder(sweep, tmp_path):
     empty.mkdir()
     ReportCallback().on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(empty)}}}))  # warns only
     assert not (empty / REPORT).exists()
+
+
+def test_unit_readings_follow_from_the_table(sweep):
+    """The 'which unit' table recomputed from table2.csv alone: the deg^2 s reading's median and share."""
+    from dualarm.report.units import DEG2
+
+    text = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
+    table = next(t for t in md_tables(text) if t[0][0] == "Reading of the paper's unit")
+    shown = {r[0]: r for r in table[1:]}
+    numbers = pd.read_csv(sweep / REPORT / "table2.csv", keep_default_na=False, na_values=[""])
+    # the rows with a paper counterpart: both controllers' cells of the paper's scenarios, not the
+    # encoder-noise run (not the paper's noise level), not the smc_sat variants (no paper row)
+    keep = numbers[(numbers["status"] == "ok") & numbers["controller"].isin(["smc", "pd"])
+                   & ~numbers["scenario"].str.contains("encoder")]  # fmt: skip
+    d = []
+    for _, r in keep.iterrows():
+        for j in JOINTS:
+            p, o = r[f"paper theta{j} [1e-3 rad^2 s]"], r[f"ise{j} [rad^2 s]"]
+            if np.isfinite(p) and p > 0:
+                d.append(np.log10(p * 1e-3 / (o * DEG2)))
+    assert int(shown["deg² s"][1]) == len(d) > 0
+    assert float(shown["deg² s"][2]) == pytest.approx(np.median(d), abs=0.006)  # shown to 2 decimals
+    assert shown["deg² s"][4] == f"{np.mean(np.abs(np.array(d)) <= 1):.0%}"
+    printed = float(shown["rad² s as printed"][2])
+    assert printed == pytest.approx(float(shown["deg² s"][2]) + np.log10(DEG2), abs=0.011)  # one factor apart

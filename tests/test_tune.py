@@ -73,21 +73,22 @@ def test_the_preset_file_composes_to_the_tuned_gains(tmp_path):
     params = {"omega": 42.0, "zeta": 0.8}
     best = SimpleNamespace(number=7)
     score = tune.Score(1e-5, 100.0, 0, 12, 5e-6)
-    result = tune.TuneResult("ctc", "ctc", 20, best, params, score, score, score, score)
+    # a preset name of its own: the package ships a ctc_tuned, which would come first on the search path
+    result = tune.TuneResult("ctc", "test_ctc", 20, best, params, score, score, score, score)
     conf = tmp_path / "conf" / "controller"
     conf.mkdir(parents=True)
-    (conf / "ctc_tuned.yaml").write_text(tune.preset_yaml(result, preset))
-    text = (conf / "ctc_tuned.yaml").read_text()
+    (conf / "test_ctc_tuned.yaml").write_text(tune.preset_yaml(result, preset))
+    text = (conf / "test_ctc_tuned.yaml").read_text()
     assert "--trials 20" in text and "Trial 7: omega=42, zeta=0.8" in text and "Held out: 12 runs" in text
     data = yaml.safe_load(text)
-    assert data["name"] == "ctc_tuned" and data["omega"] == [42.0, 42.0, 42.0]
+    assert data["name"] == "test_ctc_tuned" and data["omega"] == [42.0, 42.0, 42.0]
     out = subprocess.run(
-        [str(BIN / "dualarm"), "--cfg", "job", "controller=ctc_tuned",
+        [str(BIN / "dualarm"), "--cfg", "job", "controller=test_ctc_tuned",
          f"hydra.searchpath=[file://{tmp_path / 'conf'}]"],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr[-2000:]
-    assert "name: ctc_tuned" in out.stdout and "42.0" in out.stdout
+    assert "name: test_ctc_tuned" in out.stdout and "42.0" in out.stdout
 
 
 def _complete(db: Path, name: str) -> list:

@@ -5,6 +5,11 @@ The public API needs no Hydra::
     from dualarm import Config, simulate
     result = simulate(Config())
     df = result.to_pandas()
+
+The presets of ``conf/`` by name, exactly as ``dualarm`` composes them::
+
+    from dualarm import compose
+    cfg = compose(["path=square", "controller=pd_tuned", "noise=encoder"])
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -25,6 +30,7 @@ from dualarm.config import (
 from dualarm.controllers import ControllerConfig
 
 if TYPE_CHECKING:
+    from dualarm.cli.compose import compose
     from dualarm.model.arm import KinematicsError
     from dualarm.simulation import COLUMNS, SimResult, simulate
 
@@ -35,6 +41,7 @@ _LAZY = {
     "COLUMNS": "dualarm.simulation",
     "SimResult": "dualarm.simulation",
     "simulate": "dualarm.simulation",
+    "compose": "dualarm.cli.compose",  # the presets by name, as the command line composes them
 }
 
 
@@ -59,6 +66,7 @@ except PackageNotFoundError:  # running from a source tree without an install
 
 __all__ = [
     "COLUMNS",
+    "compose",
     "ArmConfig",
     "Config",
     "ConfigError",

@@ -340,8 +340,12 @@ class Config:
             current = getattr(self, group)
             if isinstance(value, str):
                 from dualarm.cli.compose import compose  # the presets are Hydra's YAML options
+                from dualarm.cli.errors import BadInput
 
-                changes[group] = getattr(compose([f"{group}={value}"]), group)
+                try:
+                    changes[group] = getattr(compose([f"{group}={value}"]), group)
+                except BadInput as exc:  # an unknown preset: a ConfigError like every bad value here
+                    raise ConfigError(group, str(exc).split(": ", 1)[-1]) from None
             elif dataclasses.is_dataclass(value):
                 changes[group] = value
             elif isinstance(value, dict):

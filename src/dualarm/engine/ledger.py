@@ -13,6 +13,7 @@ import dataclasses
 import json
 import os
 import shutil
+import sys
 import tempfile
 import time
 import uuid
@@ -70,11 +71,21 @@ class Ledger:
             return None
 
     def record(self, outcomes: Sequence[Outcome]) -> None:
-        """Add outcomes (one file, written atomically)."""
+        """Add outcomes (one file, written atomically; their metrics stay in the study's table).
+
+        A ledger that cannot be written (a full disk) loses only the sweep's summary of
+        these outcomes, never a run: one warning line, and the sweep goes on.
+        """
         final = self.path / f"{time.time_ns()}-{os.getpid()}-{uuid.uuid4().hex[:6]}.json"
         tmp = final.with_suffix(".part")
-        tmp.write_text(json.dumps([dataclasses.asdict(o) for o in outcomes]))
-        os.replace(tmp, final)
+        try:
+            tmp.write_text(json.dumps([{**dataclasses.asdict(o), "metrics": None} for o in outcomes]))
+            os.replace(tmp, final)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            why = exc.strerror or exc
+            print(f"dualarm: warning: the sweep's summary could not record {len(outcomes)} run(s) ({why})",
+                  file=sys.stderr)  # fmt: skip
 
     def outcomes(self) -> list[Outcome]:
         """Every outcome recorded, in the order they were recorded."""

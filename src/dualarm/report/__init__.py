@@ -51,6 +51,7 @@ from dualarm.report.tables import (
     table2_cells,
     verdict,
 )
+from dualarm.report.units import section as unit_readings
 
 __all__ = ["ReportError", "build_report"]
 
@@ -200,8 +201,10 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     if cells:
         blocks += [
             Para(
-                "ISE of the joint-angle error of arm i, joint j (the paper's θ_ij), in 10⁻³ rad²·s: ours (mean over "
-                "the n runs of a cell) beside the paper's values exactly as printed (— marks a gap). The magnitudes "
+                "ISE of the joint-angle error of arm i, joint j (the paper's θ_ij), in 10⁻³ rad²·s, ours (mean over "
+                "the n runs of a cell) beside the paper's for each joint, both to 3 significant digits in one "
+                "notation (— marks a gap; table2.csv has ours unscaled and the paper's as printed, units in its "
+                "header). The magnitudes "
                 "cannot match: the paper's values reach 7366.5×10⁻³ rad²·s, unreachable for a model that tracks to "
                 "millimetres (MODEL §9 item 8). Compare orderings and SMC/PD ratios, not absolute values."
             ),
@@ -220,6 +223,9 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
             TableBlock(ratio_table(comps)),
             Bullets([verdict(c) for c in comps]),
         ]
+        units_table, units_text = unit_readings(comps)
+        if units_table is not None:
+            blocks += [Heading(3, "Which unit did the paper use?"), TableBlock(units_table), Para(units_text)]
     else:
         blocks.append(Para("No run in this folder belongs to a scenario of the paper's Table 2."))
 

@@ -111,7 +111,8 @@ def _html_row(row: list[str], tag: str) -> str:
             body = prev.split(">", 1)[1]
             cells[-1] = f'<{tag} colspan="{span}" class="dropped">{body}'
             continue
-        cells.append(f"<{tag}>{html.escape(cell)}</{tag}>")
+        marked = ' class="dropped"' if tag == "td" and cell.startswith(("dropped", "failed in", "missing")) else ""
+        cells.append(f"<{tag}{marked}>{html.escape(cell)}</{tag}>")
     return "<tr>" + "".join(cells) + "</tr>"
 
 

@@ -263,9 +263,16 @@ def summary(res: Results, comps: list[Comparison]) -> str:
                 else ". The paper's claim that SMC is better in all conditions does not hold on every joint here."
             )
         )
-        agree = sum(int(((c.ours < 1) == (c.paper < 1))[~np.isnan(c.paper)].sum()) for c in compared)
-        total = sum(int((~np.isnan(c.paper)).sum()) for c in compared)
-        s.append(f"The ordering of SMC and PD per joint agrees with the paper's table on {agree} of {total} joints.")
+        # The paper's noise row is at sigma ~ 0.07-0.1 rad: only a run at that noise is its counterpart, not
+        # the encoder-level one (1e-4 rad) where our comparison under noise is made.
+        like = [c for c in compared if c.scenario.paper_row != "noise_sigma_0.1" or "gaussian" in c.scenario.label]
+        agree = sum(int(((c.ours < 1) == (c.paper < 1))[~np.isnan(c.paper)].sum()) for c in like)
+        total = sum(int((~np.isnan(c.paper)).sum()) for c in like)
+        s.append(
+            f"The ordering of SMC and PD per joint agrees with the paper's table on {agree} of {total} joints of the "
+            "scenarios that correspond to its rows (not counting our encoder-noise run, which is not the paper's "
+            "noise level)."
+        )
     # The paper's PD entries below its own SMC's (e.g. circle PD θ12 = 0.0005, θ13 = 0.001).
     odd: list[str] = []
     pd_runs: list[tuple[Scenario, str]] = []

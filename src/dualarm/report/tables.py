@@ -68,8 +68,20 @@ def sig(value: float, digits: int = 3) -> str:
     if value == 0:
         return "0"
     if not 1e-4 <= abs(value) < 1e6:
-        return np.format_float_scientific(value, precision=digits - 1, unique=False, trim="-", exp_digits=1)
+        text = np.format_float_scientific(value, precision=digits - 1, unique=False, trim="-", exp_digits=1)
+        return text.replace(".e", "e")  # numpy keeps the point of "1.e-6"
     return np.format_float_positional(value, precision=digits, unique=False, fractional=False, trim="-")
+
+
+def sci(value: float, digits: int = 3) -> str:
+    """A number in one notation for a whole table: ``3.22e-4``, ``1.6e0``, ``2.12e1``; NaN -> "—"."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return GAP
+    value = float(value)
+    if value == 0:
+        return "0"
+    text = np.format_float_scientific(value, precision=digits - 1, unique=False, trim="-", exp_digits=1)
+    return text.replace(".e", "e")  # numpy keeps the point of "5.e-4"
 
 
 def paper_table2() -> pd.DataFrame:
@@ -255,33 +267,41 @@ def _paper_values(paper: pd.DataFrame, paper_row: str, controller: str) -> list[
     return [v if v.strip() else GAP for v in hit.iloc[0][[f"theta{j}" for j in JOINTS]]]
 
 
+UNIT_CSV = "rad^2 s"  # the unit of table2.csv's ISE columns (not scaled)
+
+
 def table2(cells: list[Cell]) -> tuple[Table, pd.DataFrame]:
-    """Table 2 rebuilt: our ISE x 1e-3 beside the paper's values as printed.
+    """Table 2 rebuilt: for each joint our ISE beside the paper's, both x 1e-3 rad^2 s in one notation.
 
     Returns
     -------
     table : Table
+        Columns ``θij ours``, ``θij paper`` side by side per joint, every value in
+        scientific notation with 3 significant digits (:func:`sci`).
     numbers : pandas.DataFrame
-        One row per cell: scenario, controller, variant, n, status text and the mean
-        ``ise11 ... ise23`` in rad^2 s (not scaled), for ``table2.csv``.
+        One row per cell: scenario, controller, variant, n, status text, the mean
+        ``ise11 [rad^2 s]`` ... (not scaled) and the paper's values as printed
+        ``paper theta11 [1e-3 rad^2 s]`` ..., for ``table2.csv``: the units are in the header.
     """
     paper = paper_table2()
-    header = ["Scenario", "Controller", "n"] + [f"{t} ours" for t in THETA] + [f"{t} paper" for t in THETA]
+    header = ["Scenario", "Controller", "n"] + [f"{t} {who}" for t in THETA for who in ("ours", "paper")]
     table = Table(header)
     numbers = []
     for cell in cells:
         name = cell.controller + (f" ({cell.variant})" if cell.variant else "")
+        paper_vals = _paper_values(paper, cell.scenario.paper_row, cell.controller) if not cell.variant else [GAP] * 6
+        paper_shown = [sci(float(v)) if v != GAP else GAP for v in paper_vals]
         if cell.missing:
             state = "missing (not run)"
-            ours = [state] + [SPAN] * 5
         elif cell.ok:
-            ours = [sig(1e3 * v) for v in cell.ise]
             state = "ok"
         else:
             state = drop_text(cell.runs)
-            ours = [state] + [SPAN] * 5
-        paper_vals = _paper_values(paper, cell.scenario.paper_row, cell.controller) if not cell.variant else [GAP] * 6
-        table.rows.append([cell.scenario.label, name, str(cell.n), *ours, *paper_vals])
+        if cell.ok:
+            cols = [x for v, p in zip(cell.ise, paper_shown, strict=True) for x in (sci(1e3 * v), p)]
+        else:  # the state in the first column, the paper's values still beside their joints
+            cols = [x for k, p in enumerate(paper_shown) for x in ((state if k == 0 else GAP), p)]
+        table.rows.append([cell.scenario.label, name, str(cell.n), *cols])
         rec = {
             "scenario": cell.scenario.label,
             "paper_row": cell.scenario.paper_row,
@@ -290,7 +310,9 @@ def table2(cells: list[Cell]) -> tuple[Table, pd.DataFrame]:
             "n": cell.n,
             "status": state,
         }
-        rec.update({c: (v if cell.ok else math.nan) for c, v in zip(ISE_COLS, cell.ise, strict=True)})
+        rec.update({f"{c} [{UNIT_CSV}]": (v if cell.ok else math.nan) for c, v in zip(ISE_COLS, cell.ise, strict=True)})
+        rec.update({f"paper theta{j} [1e-3 {UNIT_CSV}]": (float(v) if v != GAP else math.nan)
+                    for j, v in zip(JOINTS, paper_vals, strict=True)})  # fmt: skip
         numbers.append(rec)
     return table, pd.DataFrame(numbers)
 
