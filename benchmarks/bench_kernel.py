@@ -10,7 +10,7 @@ What is timed (wall clock, ``time.perf_counter``, compile and model build exclud
 - dualarm: ``dualarm.kernel.run`` over the whole default run (``Config()``: 5 s,
   T_s = 1 ms, 2 RK4 substeps; and again at 4 substeps). One control step is the
   plant (2 arms, object, both contacts: 4 right-hand sides per RK4 substep), the SMC
-  controller, the contact and finiteness checks and the 63-column recording of the
+  controller, the contact and finiteness checks and the 104-column recording of the
   row. Also the whole ``dualarm.simulate(Config())`` call (reference, IK, kernel,
   metrics) and its ``SimResult.wall_time`` (the kernel part of it).
 - MuJoCo: the peer model of ``benchmarks/dualarm_mujoco.py`` (same arms, object and
@@ -249,7 +249,8 @@ def main(argv: list[str] | None = None) -> int:
           f"Python {platform.python_version()} on {_cpu_name()}, {os.cpu_count()} logical CPUs")  # fmt: skip
     print(f"{repeats} repeats of a {duration:g} s run (dt = {base.sim.dt * 1e3:g} ms control step), "
           "compile excluded, dualarm and MuJoCo interleaved in one process")  # fmt: skip
-    print("dualarm step = plant (2 arms + object + contacts, RK4) + SMC controller + checks + 96-column row")
+    print("dualarm step = plant (2 arms + object + frictional contacts, RK4) + SMC controller + checks + "
+          f"{dualarm.kernel.N_COLS}-column row")  # fmt: skip
     print("MuJoCo step  = plant only (same model, grasp as tendon springs, RK4), constant motor torque, no controller")
     summary = {}
     for nsub in dict.fromkeys((base.sim.substeps, 4)):  # the default, then 4 for reference

@@ -56,7 +56,9 @@ def command(out: Path, *overrides: str) -> tuple[float, str]:
     proc = subprocess.run([str(BIN / "dualarm"), "-m", *overrides, f"out_root={out}"], capture_output=True,
                           text=True, cwd=out)  # fmt: skip
     wall = time.perf_counter() - t0
-    if proc.returncode != 0:
+    # 3: every run finished, some lost the object (PD on the square under the payload step slips
+    # out of the friction-limited grasp): a result, not a failure of the sweep
+    if proc.returncode not in (0, 3):
         raise SystemExit(f"dualarm failed ({proc.returncode}):\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}")
     summary = next((ln for ln in proc.stdout.splitlines() if " runs in " in ln), "")
     return wall, summary

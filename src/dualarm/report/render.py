@@ -92,8 +92,9 @@ def to_markdown(blocks: list[Block], base: Path) -> str:
 
 CSS = """
 body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 1em 0; font-size: 0.85em; }
-th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; }
+.table-wrap { max-width: 100%; overflow-x: auto; margin: 1em 0; }
+table { border-collapse: collapse; font-size: 0.85em; }
+th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; overflow-wrap: anywhere; }
 th { background: #eee; } td:first-child, td:nth-child(2) { text-align: left; }
 td.dropped { color: #b00; text-align: center; }
 figure { margin: 1.5em 0; } figure img { max-width: 100%; } figcaption { font-size: 0.9em; color: #444; }
@@ -134,7 +135,9 @@ def to_html(blocks: list[Block], title: str) -> str:
         elif isinstance(b, TableBlock):
             t = b.table
             rows = [_html_row(t.header, "th")] + [_html_row(r, "td") for r in t.rows]
-            out.append("<table>" + "".join(rows) + "</table>")
+            # a wide table scrolls inside its own box; long cells (commands, folder names) wrap: the page never
+            # runs off the side
+            out.append('<div class="table-wrap"><table>' + "".join(rows) + "</table></div>")
         elif isinstance(b, FigureBlock):
             data = base64.b64encode(Path(b.path).read_bytes()).decode("ascii")
             out.append(
