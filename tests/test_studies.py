@@ -51,9 +51,10 @@ def expected_runs(name: str) -> int:
 
 def test_the_issue_studies_exist():
     assert {"paper_table2", "robustness", "chattering"} <= set(STUDIES)
-    # 2 paths x 2 controllers + 2 scenarios x 2 controllers + the paper's noise x 2 controllers x 5 seeds,
-    # and the nominal and payload-step runs again with the low- and the high-friction object (2 x 6)
-    assert expected_runs("paper_table2") == 4 + 4 + 10 + 12
+    # 2 paths x 2 controllers + the payload step x 2 controllers + the paper's noise x 2 controllers x
+    # 5 seeds, the nominal and payload-step runs again with the low- and the high-friction object (2 x 6),
+    # and 3 scenarios (encoder noise) x 2 controllers x 30 seeds for the encoder row and the scorecard
+    assert expected_runs("paper_table2") == 4 + 2 + 10 + 12 + 180
     assert expected_runs("robustness") == 12  # 3 payloads x 2 uncertainties x 2 controllers
 
 
@@ -148,7 +149,10 @@ def test_paper_table2_report_says_where_the_claims_stand_with_friction(paper_tab
     assert proc.returncode == 0, proc.stderr[-2000:]
     text = (tmp_path / "report" / "report.md").read_text()
     metrics, _ = io.read_metrics(out / "paper_table2")
-    default = metrics[(metrics["object"] == "default") & metrics["noise"].isin(["none", "encoder"])]
+    # the runs of Table 2's scenarios (the paper's rows: noise-free, or encoder noise on the nominal circle)
+    noise_free = metrics["noise"] == "none"
+    encoder_row = (metrics["noise"] == "encoder") & (metrics["path"] == "circle") & (metrics["disturbance"] == "none")
+    default = metrics[(metrics["object"] == "default") & (noise_free | encoder_row)]
     held = int((default["status"] == "ok").sum())
     assert f"μ = 1.5 for the default object): {held} of {len(default)} paper-scenario runs" in text
     assert "The paper's claims by grip:" in text and "need the high-friction preset (object=high_friction)" in text

@@ -38,7 +38,8 @@ from dualarm.report.margins import margins_section, spec_of
 from dualarm.report.montecarlo import section as montecarlo_section
 from dualarm.report.montecarlo import summary_sentence as mc_summary_sentence
 from dualarm.report.render import Block, Bullets, Details, FigureBlock, Heading, Para, TableBlock, to_html, to_markdown
-from dualarm.report.summary import summary
+from dualarm.report.scorecard import section as scorecard_section
+from dualarm.report.summary import summary_items
 from dualarm.report.tables import (
     Table,
     comparisons,
@@ -163,7 +164,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
     comps = comparisons(cells)
     t2, numbers = table2(cells)
     figs = all_figures(res, cells, fig_dir)  # first: an unreadable time series lands in res.problems
-    text = summary(res, comps)
+    items = summary_items(res, comps)
     cmp_blocks, cmp_table = comparison_section(res)
     if cmp_blocks:  # a comparison of tuned controllers: its paired tables replace the Monte Carlo ones
         mc_blocks, mc_summary, mc_paired = cmp_blocks, pd.DataFrame(), pd.DataFrame()
@@ -171,9 +172,9 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         mc_blocks, mc_summary, mc_paired = montecarlo_section(res, fig_dir)
     mc_text = mc_summary_sentence(mc_paired)
     if mc_text:
-        text += " " + mc_text
+        items.append(mc_text)
     if cmp_blocks:
-        text += " " + " ".join(comparison_headline(cmp_table, res.runs))
+        items += comparison_headline(cmp_table, res.runs)
     sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),
@@ -184,9 +185,10 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
             "simulates, copied beside this report:",
             link=("model.md", "model.md"),
         ),
-        Heading(2, "What agrees with the paper and what does not"),
-        Para(text),
     ]
+    score_blocks, score_table = scorecard_section(res)  # the claims first, judged; then the findings
+    blocks += score_blocks
+    blocks += [Heading(2, "What agrees with the paper and what does not"), Bullets(items)]
     failed = ordered_runs(res)
     failed = failed[failed["status"] != "ok"]
     missing = missing_cells(res) if cells else []
@@ -270,6 +272,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         "montecarlo_paired.csv": mc_paired,
         "margins.csv": margin_table,
         "comparison.csv": cmp_table,
+        "scorecard.csv": score_table,
     }
     return blocks, numbers, extra
 

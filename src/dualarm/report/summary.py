@@ -239,6 +239,11 @@ def _orders(x: float) -> str:
 
 def summary(res: Results, comps: list[Comparison]) -> str:
     """One paragraph: where the reproduction agrees with the paper and where it does not."""
+    return " ".join(summary_items(res, comps))
+
+
+def summary_items(res: Results, comps: list[Comparison]) -> list[str]:
+    """The findings, one item each (the report shows them as a list)."""
     s: list[str] = []
     paper = paper_table2()
     paper_vals = [float(v) for c in paper.columns[2:] for v in paper[c] if v.strip()]
@@ -323,10 +328,13 @@ def summary(res: Results, comps: list[Comparison]) -> str:
             s.append(f"{c.scenario.label}: {'; '.join(texts)}; the other controller held it.")
         elif c.wins is not None:
             s.append(f"{c.scenario.label}: both held the object; SMC lower on {c.wins}/6 joints.")
-    for ctrl, b, a, hits, n in shifted_copies(paper) if compared else []:
+    copies = shifted_copies(paper) if compared else []
+    if copies:
+        rows = "; ".join(f"its {ctrl} row '{b}' repeats its row '{a}' ({hits} of {n} values within 1 %)"
+                         for ctrl, b, a, hits, n in copies)  # fmt: skip
         s.append(
-            f"Note on the paper's table: its {ctrl} row '{b}' repeats its row '{a}' shifted one column to the left "
-            f"({hits} of {n} values equal within 1 %), so it may not be an independent result."
+            f"Note on the paper's table: {rows}, each shifted one column to the left, so those rows may not be "
+            "independent results."
         )
     s += sweep_sentences(res)
     s += friction_sentences(res)
@@ -341,8 +349,16 @@ def summary(res: Results, comps: list[Comparison]) -> str:
             )
         )
     if not s:
-        return "No run of the paper's Table 2 scenarios is in this folder, so nothing is compared with the paper."
-    return " ".join(s)
+        return ["No run of the paper's Table 2 scenarios is in this folder, so nothing is compared with the paper."]
+    return s
 
 
-__all__ = ["friction_sentences", "hold_errors", "path_lost_time", "shifted_copies", "summary", "sweep_sentences"]
+__all__ = [
+    "friction_sentences",
+    "summary_items",
+    "hold_errors",
+    "path_lost_time",
+    "shifted_copies",
+    "summary",
+    "sweep_sentences",
+]

@@ -1,0 +1,231 @@
+"""The paper's claims, one row each, judged on paired runs over seeds.
+
+It reads the runs of a folder that holds SMC and PD over two or more seeds (common random
+numbers: a seed draws the same encoder noise for both) on the circle, the square and the
+circle under the payload step, and the paper's-noise runs (``paper_table2`` has them: its
+``seeds_*`` blocks, 30 seeds each, and ``paper_noise``). A claim's verdict:
+
+- **holds**: the evidence is significant in its direction (Holm-adjusted p < 0.05 across the
+  claims of the card);
+- **fails**: significant in the other direction (or, for the noise claim, the object is lost
+  in more than 5 % of the runs with 95 % confidence);
+- **inconclusive**: neither, or too few seeds (fewer than 6 pairs).
+
+Tests, chosen for each claim's form (all two-sided, so that "fails" is a finding too):
+
+- *SMC's ISE below PD's on every joint, per scenario*: a Wilcoxon signed-rank test of
+  SMC − PD per joint; the claim (all six) is judged by the intersection-union principle: its p
+  is the largest of the six, and it holds only when every joint's SMC is lower. Effect: the
+  geometric mean over seeds of SMC/PD total ISE.
+- *tracking under 1 mm* (SMC's worst end-effector error) and *squeeze held at 5 N* (SMC's RMS
+  squeeze error against 0.5 N, a tenth of the squeeze): one-sample t-tests of the per-seed value
+  against the bound. Effect: the mean over the bound.
+- *larger errors at the square's corners*: SMC's worst end-effector error on the square against
+  the circle, paired by seed (Wilcoxon). Effect: the mean ratio.
+- *robust to the payload step*: the increase of SMC's total ISE from the nominal circle to the
+  payload step against PD's, paired by seed (Wilcoxon on the two increases). Effect: the ratio
+  of the mean increases.
+- *robust to the paper's noise*: the share of the paper's-noise runs (σ² = 0.005 rad²) where
+  SMC lost the object; fails when the Wilson interval's lower end is above 5 %, holds when its
+  upper end is below. p: an exact binomial test against 5 %.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from dualarm import stats
+from dualarm.report.render import Block, Heading, Para, TableBlock
+from dualarm.report.tables import ISE_COLS, THETA, Table, sig
+
+ALPHA = 0.05
+MIN_PAIRS = 6
+EE_BOUND_MM = 1.0
+SQUEEZE_BOUND_N = 0.5
+
+
+@dataclass
+class Claim:
+    claim: str
+    scenario: str
+    n: int
+    estimate: str
+    ci: str
+    effect: str
+    p: float
+    direction: int  # +1 the evidence points to the claim, -1 against it, 0 neither
+    min_n: int = MIN_PAIRS  # runs below which no verdict is given (an exact test needs fewer)
+    p_holm: float = math.nan
+    verdict: str = ""
+
+
+def _wilcoxon(d: np.ndarray) -> float:
+    from scipy.stats import wilcoxon
+
+    d = d[np.isfinite(d)]
+    if d.size < MIN_PAIRS or np.all(d == 0):
+        return math.nan
+    return float(wilcoxon(d).pvalue)
+
+
+def _ttest(x: np.ndarray, bound: float) -> float:
+    from scipy.stats import ttest_1samp
+
+    x = x[np.isfinite(x)]
+    if x.size < MIN_PAIRS:
+        return math.nan
+    return float(ttest_1samp(x, bound).pvalue)
+
+
+def _cell(runs: pd.DataFrame, controller: str, path: str, disturbance: str) -> pd.DataFrame:
+    sel = runs[
+        (runs["controller"] == controller)
+        & (runs["path"] == path)
+        & (runs["disturbance"] == disturbance)
+        & (runs["noise"] == "encoder")
+        & (runs["object"] == "default")
+        & (runs["payload"] == "nominal")
+        & (runs["uncertainty"] == "none")
+    ]
+    return sel.drop_duplicates("seed").set_index("seed")
+
+
+def _ok(df: pd.DataFrame) -> pd.DataFrame:
+    return df[df["status"] == "ok"]
+
+
+SCENARIOS = {
+    "circle": ("circle", "none"),
+    "square": ("square", "none"),
+    "circle + payload step": ("circle", "payload_step"),
+}
+
+
+def claims(runs: pd.DataFrame) -> list[Claim]:
+    """Every claim the runs can judge (see the module docstring)."""
+    runs = stats.add_derived(runs)
+    out: list[Claim] = []
+    cells = {(c, name): _cell(runs, c, *where) for c in ("smc", "pd") for name, where in SCENARIOS.items()}
+    for name in SCENARIOS:
+        a, b = _ok(cells[("smc", name)]), _ok(cells[("pd", name)])
+        common = a.index.intersection(b.index)
+        if len(common) < 2:
+            continue
+        ps, lower = [], []
+        for col in ISE_COLS:
+            d = (a.loc[common, col] - b.loc[common, col]).to_numpy(float)
+            ps.append(_wilcoxon(d))
+            lower.append(float(np.median(d)) < 0)
+        ratio = np.exp(np.mean(np.log((a.loc[common, "ise_sum"] / b.loc[common, "ise_sum"]).to_numpy(float))))
+        d_sum = (a.loc[common, "ise_sum"] - b.loc[common, "ise_sum"]).to_numpy(float)
+        _, _, lo, hi = stats.mean_ci(d_sum)
+        p = max(ps) if all(math.isfinite(x) for x in ps) else math.nan
+        direction = 1 if all(lower) else (-1 if not any(lower) else 0)
+        worst = THETA[int(np.nanargmax(ps))] if all(math.isfinite(x) for x in ps) else "—"
+        out.append(
+            Claim("SMC's ISE is below PD's on every joint", name, len(common),
+                  f"SMC lower on {sum(lower)}/6 joints (median of SMC − PD)",
+                  f"total ISE SMC − PD: {sig(lo)} … {sig(hi)} rad²·s",
+                  f"SMC/PD total ISE {sig(ratio)}× (geometric mean); least certain joint {worst}", p, direction)
+        )  # fmt: skip
+    for name in SCENARIOS:
+        a = _ok(cells[("smc", name)])
+        if len(a) < 2:
+            continue
+        for col, bound, what, unit in (
+            ("ee_max_mm", EE_BOUND_MM, "SMC tracks the path to under 1 mm (worst end-effector error)", "mm"),
+            ("squeeze_rms_N", SQUEEZE_BOUND_N, "SMC holds the squeeze at 5 N (RMS error under 0.5 N)", "N"),
+        ):
+            if col not in a.columns:
+                continue
+            x = a[col].to_numpy(float)
+            mean, _, lo, hi = stats.mean_ci(x)
+            out.append(
+                Claim(what, name, len(x), f"mean {sig(mean)} {unit}", f"{sig(lo)} … {sig(hi)} {unit}",
+                      f"{sig(mean / bound)}× the bound", _ttest(x, bound), 1 if mean < bound else -1)
+            )  # fmt: skip
+    sq, ci_ = _ok(cells[("smc", "square")]), _ok(cells[("smc", "circle")])
+    common = sq.index.intersection(ci_.index)
+    if len(common) >= 2 and "ee_max_mm" in sq.columns:
+        d = (sq.loc[common, "ee_max_mm"] - ci_.loc[common, "ee_max_mm"]).to_numpy(float)
+        _, _, lo, hi = stats.mean_ci(d)
+        r = float(np.mean(sq.loc[common, "ee_max_mm"])) / float(np.mean(ci_.loc[common, "ee_max_mm"]))
+        out.append(
+            Claim("The square's corners give larger errors than the circle (SMC, worst end-effector error)",
+                  "square against circle", len(common), f"square − circle median {sig(float(np.median(d)))} mm",
+                  f"{sig(lo)} … {sig(hi)} mm", f"{sig(r)}× the circle's", _wilcoxon(d), 1 if np.median(d) > 0 else -1)
+        )  # fmt: skip
+    parts = {c: (_ok(cells[(c, "circle")]), _ok(cells[(c, "circle + payload step")])) for c in ("smc", "pd")}
+    common = None
+    for nominal, step in parts.values():
+        idx = nominal.index.intersection(step.index)
+        common = idx if common is None else common.intersection(idx)
+    if common is not None and len(common) >= 2:
+        inc = {c: (s.loc[common, "ise_sum"] - n.loc[common, "ise_sum"]).to_numpy(float) for c, (n, s) in parts.items()}
+        d = inc["smc"] - inc["pd"]
+        _, _, lo, hi = stats.mean_ci(d)
+        r = float(np.mean(inc["smc"])) / float(np.mean(inc["pd"])) if np.mean(inc["pd"]) != 0 else math.nan
+        rise = f"rise SMC {sig(float(np.mean(inc['smc'])))}, PD {sig(float(np.mean(inc['pd'])))} rad²·s"
+        out.append(
+            Claim("SMC is robust to the payload step: its ISE rises less than PD's", "circle, 1 N step at 2.3 s",
+                  len(common), rise,
+                  f"SMC − PD rise: {sig(lo)} … {sig(hi)} rad²·s", f"SMC's rise {sig(r)}× PD's", _wilcoxon(d),
+                  1 if np.median(d) < 0 else -1)
+        )  # fmt: skip
+    noisy = runs[(runs["controller"] == "smc") & (runs["noise"] == "gaussian_paper") & (runs["object"] == "default")]
+    if len(noisy):
+        from scipy.stats import binomtest
+
+        k, n = int((noisy["status"] != "ok").sum()), len(noisy)
+        test = binomtest(k, n, ALPHA)
+        ci = test.proportion_ci(method="wilson")
+        direction = -1 if ci.low > ALPHA else (1 if ci.high < ALPHA else 0)
+        out.append(
+            Claim("SMC is robust to the paper's noise (σ² = 0.005 rad²): it keeps the object", "circle, paper's noise",
+                  n, f"object lost in {k}/{n} runs", f"P(lost) {ci.low:.0%} … {ci.high:.0%} (Wilson)",
+                  f"{k / n:.0%} lost", float(test.pvalue), direction, min_n=1)
+        )  # fmt: skip
+    _judge(out)
+    return out
+
+
+def _judge(card: list[Claim]) -> None:
+    from dualarm.report.comparison import holm
+
+    adj = holm(np.array([c.p for c in card], dtype=float))
+    for c, p in zip(card, adj, strict=True):
+        c.p_holm = float(p)
+        if c.n < c.min_n or not math.isfinite(p):
+            c.verdict = "inconclusive (too few runs)"
+        elif p < ALPHA and c.direction > 0:
+            c.verdict = "holds"
+        elif p < ALPHA and c.direction < 0:
+            c.verdict = "fails"
+        else:
+            c.verdict = "inconclusive"
+
+
+def section(res) -> tuple[list[Block], pd.DataFrame]:
+    """The scorecard's blocks and table (``scorecard.csv``); nothing without seeded SMC and PD runs."""
+    card = claims(res.runs)
+    if not card:
+        return [], pd.DataFrame()
+    t = Table(["Claim (the paper's)", "Scenario", "n", "Estimate", "95 % CI", "Effect size", "p", "Holm p", "Verdict"])
+    for c in card:
+        t.rows.append([c.claim, c.scenario, str(c.n), c.estimate, c.ci, c.effect, sig(c.p), sig(c.p_holm), c.verdict])
+    counts = pd.Series([c.verdict.split(" (")[0] for c in card]).value_counts()
+    blocks: list[Block] = [
+        Heading(2, "The paper's claims, judged"),
+        Para(
+            f"{len(card)} claims: {', '.join(f'{v} {k}' for k, v in counts.items())}. Each is judged on runs paired by "
+            "seed (common random numbers, encoder noise σ = 1e-4 rad, so that seeds differ), with a two-sided test "
+            f"whose p-values are Holm-adjusted across the card; a verdict needs Holm's p < {ALPHA:g} (tests and "
+            "bounds: dualarm.report.scorecard)."
+        ),
+        TableBlock(t),
+    ]
+    return blocks, pd.DataFrame([c.__dict__ for c in card])

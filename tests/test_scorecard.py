@@ -1,0 +1,64 @@
+"""The scorecard of the paper's claims (:mod:`dualarm.report.scorecard`) on synthetic runs whose
+answer is known: each verdict follows the evidence, and flips when a claim is made false."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from dualarm.report.scorecard import claims
+from dualarm.report.tables import ISE_COLS
+
+CHOICE = {"noise": "encoder", "object": "default", "payload": "nominal", "uncertainty": "none"}
+
+
+def _runs(smc_factor: float = 0.01, ee_mm: float = 0.4, step_rise_smc: float = 0.0, n: int = 30, paper_lost: int = 5):
+    rng = np.random.default_rng(1)
+    rows = []
+    for seed in range(n):
+        noise = 1 + 0.05 * rng.standard_normal()
+        for path, dist in (("circle", "none"), ("square", "none"), ("circle", "payload_step")):
+            for ctrl in ("smc", "pd"):
+                ise = 1e-5 * noise * (smc_factor if ctrl == "smc" else 1.0)
+                if dist == "payload_step":
+                    ise += (step_rise_smc if ctrl == "smc" else 2e-6) * (1 + 0.05 * rng.standard_normal())
+                ee = ee_mm * (1.5 if path == "square" else 1.0) * (1 + 0.02 * rng.standard_normal())
+                rows.append({**CHOICE, "controller": ctrl, "path": path, "disturbance": dist, "seed": seed,
+                             "status": "ok", "ee_max_mm": ee, "squeeze_rms_N": 0.2 * noise,
+                             **{c: ise / 6 * (1 + 0.01 * rng.standard_normal()) for c in ISE_COLS}})  # fmt: skip
+    for seed in range(5):
+        rows.append({**CHOICE, "noise": "gaussian_paper", "controller": "smc", "path": "circle", "disturbance": "none",
+                     "seed": seed, "status": "failed" if seed < paper_lost else "ok"})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _verdicts(card):
+    return {(c.claim.split(":")[0], c.scenario): c.verdict for c in card}
+
+
+def test_claims_that_hold_hold():
+    v = _verdicts(claims(_runs()))
+    assert v[("SMC's ISE is below PD's on every joint", "circle")] == "holds"
+    assert v[("SMC tracks the path to under 1 mm (worst end-effector error)", "square")] == "holds"
+    assert v[("SMC holds the squeeze at 5 N (RMS error under 0.5 N)", "circle")] == "holds"
+    assert v[("The square's corners give larger errors than the circle (SMC, worst end-effector error)",
+              "square against circle")] == "holds"  # fmt: skip
+    assert v[("SMC is robust to the payload step", "circle, 1 N step at 2.3 s")] == "holds"
+    # the paper's noise: 5 of 5 lost, Wilson's lower end far above 5 %
+    assert v[("SMC is robust to the paper's noise (σ² = 0.005 rad²)", "circle, paper's noise")] == "fails"
+
+
+def test_verdicts_flip_when_the_claims_are_made_false():
+    v = _verdicts(claims(_runs(smc_factor=3.0, ee_mm=2.0, step_rise_smc=1e-5, paper_lost=0)))
+    assert v[("SMC's ISE is below PD's on every joint", "circle")] == "fails"
+    assert v[("SMC tracks the path to under 1 mm (worst end-effector error)", "circle")] == "fails"
+    assert v[("SMC is robust to the payload step", "circle, 1 N step at 2.3 s")] == "fails"
+    # 0 of 5 lost: the upper Wilson end (43 %) is not below 5 %: five runs cannot show robustness
+    assert v[("SMC is robust to the paper's noise (σ² = 0.005 rad²)", "circle, paper's noise")] == "inconclusive"
+
+
+def test_too_few_seeds_give_no_verdict():
+    card = claims(_runs(n=3))
+    assert all(c.verdict.startswith("inconclusive") for c in card if c.scenario != "circle, paper's noise")
+    holm = [c.p_holm for c in card]
+    assert all(np.isnan(p) or 0 <= p <= 1 for p in holm)
