@@ -28,8 +28,8 @@ a comparison of controllers, not of tuning effort):
 The result is a preset, ``conf/controller/<preset>_tuned.yaml``, with its provenance.
 
 Why Optuna's API and not Hydra's Optuna sweeper: ``hydra-optuna-sweeper`` 1.3.0 (its
-current release) pins ``optuna<3.0`` (2.10) and, on pip's resolution here, a ``hydra-core``
-release candidate (``pip install --dry-run hydra-optuna-sweeper==1.3.0``); Optuna 2.10 has
+current release) pins ``optuna<3.0`` and, on pip's resolution here, installs optuna 2.10.1,
+hydra-core 1.4.0rc3 and omegaconf 2.4.1rc2 (``pip install --dry-run hydra-optuna-sweeper==1.3.0``); Optuna 2.10 has
 neither constrained multi-objective TPE nor the current storage API, and the sweeper would
 compose every trial's 12 jobs through Hydra, which is the cost the engine exists to avoid.
 """
