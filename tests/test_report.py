@@ -261,8 +261,21 @@ def test_figures_are_valid_pngs(sweep):
         "noise_encoder",
         "noise_gaussian_paper",
         "sweep_controller_eps",
+        "forces_square",
+        "control_circle",  # torques and sliding variables with the switching zoom
+        "ise_bars",  # ISE per joint beside the paper's, log scale
     }
     assert expected <= names
+    # captions say what the figure shows: the drop marker only where a run lost the object
+    md_text = (sweep / REPORT / "report.md").read_text(encoding="utf-8")
+    encoder_caption = next(
+        ln for ln in md_text.splitlines() if ln.startswith("*Tracking under noise: circle + noise encoder")
+    )
+    assert "marks where the object was lost" not in encoder_caption  # nothing was lost there
+    paper_caption = next(
+        ln for ln in md_text.splitlines() if ln.startswith("*Tracking under noise: circle + noise gauss")
+    )
+    assert "marks where the object was lost" in paper_caption
     for png in figdir.glob("*.png"):
         data = png.read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n"

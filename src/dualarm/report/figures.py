@@ -69,6 +69,7 @@ def _cells_with_ts(res: Results, cells: list[Cell], paper_row: str, label_prefix
         and not c.variant
         and not c.missing
         and c.scenario.label.startswith(label_prefix)
+        and "(object " not in c.scenario.label  # the paper's figures show the default object
         and res.has_timeseries(_pick(c))
     ]
     return sorted(out, key=lambda c: controller_order(c.controller))
@@ -147,9 +148,10 @@ def force_figure(
     """Normal contact forces f1_n, f2_n against the desired squeeze (paper figs 10 and 11)."""
     if not chosen:
         return None
-    fig, axes = _subplots(1, len(chosen), (5 * len(chosen), 3.8), sharey=True)
+    rows = 2 if mark_step else 1  # under the payload step the tangential (vertical) forces carry it
+    fig, axes = _subplots(rows, len(chosen), (5 * len(chosen), 3.8 * rows), sharey="row", sharex="col")
     notes = []
-    for ax, cell in zip(axes[0], chosen, strict=True):
+    for col, (ax, cell) in enumerate(zip(axes[0], chosen, strict=True)):
         run_dir = _pick(cell)
         df = res.timeseries(run_dir)
         cfg = res.configs[run_dir]
@@ -168,15 +170,112 @@ def force_figure(
         ax.set_ylabel("normal force [N]")
         ax.legend(loc="lower right", fontsize=8)
         ax.grid(alpha=0.3)
+        if mark_step:
+            tx = axes[1, col]
+            tx.plot(df["t"], df["f1_tz"], color=ARM_COLORS[1], lw=1, label="F1 tangential z")
+            tx.plot(df["t"], df["f2_tz"], color=ARM_COLORS[2], lw=1, label="F2 tangential z")
+            tx.axvline(float(cfg["disturbance"]["payload_step_time"]), color="red", ls=":", lw=1.2)
+            tx.set_xlabel("t [s]")
+            tx.set_ylabel("tangential force, z [N]")
+            tx.legend(loc="lower right", fontsize=8)
+            tx.grid(alpha=0.3)
     path = out / f"{name}.png"
     _save(fig, path)
     runs = _names(res, [_pick(c) for c in chosen])
     extra = f" The {notes[0]} is marked." if notes else ""
+    if mark_step:
+        extra += (
+            " Below, the vertical tangential forces: through friction the two contacts carry the object's weight "
+            "together (9.81 N, then 10.81 N after the step); how they share it depends on their stick-slip history."
+        )
     return Figure(
         path,
         title,
         "Each contact's force differs from the other by m_o a_x (MODEL §8), so F1 and F2 swing in opposite "
         f"directions around the mean squeeze.{extra} Runs: {runs}.",
+    )
+
+
+ZOOM = (2.0, 2.04)  # [s] the window of the switching inset: 40 control steps mid-lap
+
+
+def control_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None:
+    """Torques and sliding variables of arm 1 against t, one column per controller, with a zoom on the switching."""
+    if not chosen:
+        return None
+    fig, axes = _subplots(2, len(chosen), (5 * len(chosen), 7), sharex="col")
+    for col, cell in enumerate(chosen):
+        df = res.timeseries(_pick(cell))
+        t = df["t"].to_numpy()
+        for row, (prefix, label) in enumerate(
+            (("tau1", "arm 1 torque [N·m]"), ("s1", "arm 1 sliding variable [rad/s]"))
+        ):
+            ax = axes[row, col]
+            for j in (1, 2, 3):
+                ax.plot(t, df[f"{prefix}{j}"], color=JOINT_COLORS[j - 1], lw=0.8, label=f"joint {j}")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="lower left", fontsize=7)
+            win = (t >= ZOOM[0]) & (t <= ZOOM[1])
+            if row == 0 and win.any():  # a run that ended earlier (lost the object) has no zoom
+                inset = ax.inset_axes([0.55, 0.55, 0.42, 0.4])
+                for j in (1, 2, 3):
+                    inset.step(t[win], df[f"{prefix}{j}"].to_numpy()[win], where="post", color=JOINT_COLORS[j - 1],
+                               lw=0.8)  # fmt: skip
+                inset.set_title(f"{1e3 * (ZOOM[1] - ZOOM[0]):.0f} ms from t = {ZOOM[0]:g} s", fontsize=7)
+                inset.tick_params(labelsize=6)
+        axes[0, col].set_title(f"{cell.scenario.label}: {cell.controller}")
+        axes[1, col].set_xlabel("t [s]")
+    path = out / "control_circle.png"
+    _save(fig, path)
+    chat = "; ".join(f"{c.controller} {sig(float(c.runs['chattering'].astype(float).mean()))} N·m/s" for c in chosen)
+    return Figure(
+        path,
+        "Torques and sliding variables, circle",
+        "Arm 1's joint torques (top) and sliding variables s = λe + ė (PD: its composite error), with a zoom on "
+        f"{1e3 * (ZOOM[1] - ZOOM[0]):.0f} ms held at the 1 ms control rate (steps): the sign SMC switches its torque "
+        f"every step, which is its chattering (total variation of the torques per second: {chat}). Runs: "
+        f"{_names(res, [_pick(c) for c in chosen])}.",
+    )
+
+
+def ise_bars_figure(cells: list[Cell], out: Path) -> Figure | None:
+    """ISE per joint, log scale: our controllers beside the paper's SMC and PD, per scenario of the paper."""
+    from dualarm.report.tables import JOINTS, THETA, _paper_values, paper_table2
+
+    paper = paper_table2()
+    groups: dict[str, list[Cell]] = {}
+    for c in cells:
+        if c.ok and not c.variant and "(object" not in c.scenario.label and "gaussian" not in c.scenario.label:
+            groups.setdefault(c.scenario.label, []).append(c)
+    if not groups:
+        return None
+    fig, axes = _subplots(1, len(groups), (5.5 * len(groups), 4.2), sharey=True)
+    x = np.arange(len(JOINTS))
+    for ax, (label, cs) in zip(axes[0], groups.items(), strict=True):
+        bars = [(f"ours {c.controller}", np.asarray(c.ise, float), None) for c in cs]
+        for c in cs:
+            if c.controller in ("smc", "pd"):
+                vals = _paper_values(paper, c.scenario.paper_row, c.controller)
+                num = np.array([float(v) * 1e-3 if v != "—" else np.nan for v in vals])
+                bars.append((f"paper {c.controller.upper()} (as printed, ×10⁻³)", num, "//"))
+        w = 0.8 / len(bars)
+        for k, (name, vals, hatch) in enumerate(bars):
+            ax.bar(x + (k - (len(bars) - 1) / 2) * w, vals, w, label=name, hatch=hatch, alpha=0.85)
+        ax.set_yscale("log")
+        ax.set_xticks(x, THETA)
+        ax.set_title(label)
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0, 0].set_ylabel("ISE [rad²·s]")
+    path = out / "ise_bars.png"
+    _save(fig, path)
+    return Figure(
+        path,
+        "ISE per joint, ours beside the paper's",
+        "Log scale, both in rad²·s (the paper's values as printed, times 10⁻³; hatched). Ours sit three to four "
+        "decades below the paper's as printed; the section 'Which unit did the paper use?' tests the readings "
+        "that could explain the gap. The orderings within a scenario are what compare.",
     )
 
 
@@ -336,6 +435,9 @@ def all_figures(res: Results, cells: list[Cell], out: Path) -> list[Figure]:
             mark_step=True,
         )
     )
+    figs.append(force_figure(res, _cells_with_ts(res, cells, "square"), "forces_square", "Contact forces, square", out))
+    figs.append(control_figure(res, _cells_with_ts(res, cells, "circle"), out))
+    figs.append(ise_bars_figure(cells, out))
     noise_cells = _cells_with_ts(res, cells, "noise_sigma_0.1")
     for label in dict.fromkeys(c.scenario.label for c in noise_cells):
         chosen = [c for c in noise_cells if c.scenario.label == label]
@@ -346,7 +448,12 @@ def all_figures(res: Results, cells: list[Cell], out: Path) -> list[Figure]:
                 chosen,
                 f"noise_{noise}",
                 f"Tracking under noise: {label} (paper figs. 12 and 13)",
-                "True errors (the controller saw noisy angles). A red dotted line marks where the object was dropped.",
+                "True errors (the controller saw noisy angles)."
+                + (
+                    " A red dotted line marks where the object was lost."
+                    if any(not c.ok or (c.runs["status"] != "ok").any() for c in chosen)
+                    else ""
+                ),
                 out,
             )
         )
