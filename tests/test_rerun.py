@@ -425,3 +425,17 @@ def test_parallel_spawned_runs_write_distinct_valid_recordings(tmp_path):
         np.testing.assert_array_equal(joints["q23"], df["q23"].to_numpy())
         assert _name(chunks["/__properties"]).endswith(f"noise=encoder/seed={meta['config']['sim']['seed']}")
     assert len(ids) == 4
+
+
+def test_the_dashboard_opens_on_the_errors_and_on_the_switching():
+    """The default blueprint: joint errors are the first tab (sub-mrad errors vanish on the angles'
+    scale), and the torque tab that opens is the 40 ms window where a sign SMC's switching shows."""
+    from dualarm.sinks.rerun import ZOOM, blueprint
+
+    right = blueprint().root_container.contents[1]
+    joints, _, torques = right.contents
+    assert joints.contents[0].name == "Joint errors [rad]"
+    assert torques.active_tab == 1
+    zoom = torques.contents[1]
+    assert "VisibleTimeRanges" in zoom.properties and ZOOM == (2.0, 2.04)
+    assert "40 ms from 2 s" in zoom.name

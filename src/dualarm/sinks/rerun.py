@@ -120,11 +120,23 @@ CONTROL_SERIES_COLORS = [*_JOINTS[0], *_JOINTS[1]] * 2
 GRASP_SERIES_COLORS = [*ARM_COLORS, TARGET_COLOR, *ARM_COLORS, *REF_COLORS, *_JOINTS[0], TARGET_COLOR, *ARM_COLORS]
 
 
-def _view(title: str, entity: str, series: list[str], shown: list[str]) -> rrb.TimeSeriesView:
-    """A time-series view of some series of one entity."""
+def _view(title: str, entity: str, series: list[str], shown: list[str], **kw: Any) -> rrb.TimeSeriesView:
+    """A time-series view of some series of one entity (``kw``: more view properties)."""
     mask = [name in shown for name in series]
     return rrb.TimeSeriesView(
-        name=title, origin=entity, overrides={entity: rr.SeriesLines.from_fields(visible_series=mask)}
+        name=title, origin=entity, overrides={entity: rr.SeriesLines.from_fields(visible_series=mask)}, **kw
+    )
+
+
+ZOOM = (2.0, 2.04)  # [s] the torque view's window: 40 control steps mid-lap, where the torques switch
+
+
+def _zoom() -> rrb.VisibleTimeRange:
+    """The :data:`ZOOM` window of the ``sim_time`` timeline."""
+    return rrb.VisibleTimeRange(
+        TIMELINE_TIME,
+        start=rrb.TimeRangeBoundary.absolute(seconds=ZOOM[0]),
+        end=rrb.TimeRangeBoundary.absolute(seconds=ZOOM[1]),
     )
 
 
@@ -142,9 +154,10 @@ def blueprint() -> rrb.Blueprint:
             rrb.Spatial3DView(name="Scene", origin="world"),
             rrb.Vertical(
                 rrb.Tabs(
+                    # the errors first: sub-milliradian errors are invisible on the angles' scale
+                    _view("Joint errors [rad]", j, JOINT_SERIES, JOINT_SERIES[12:]),
                     _view("Arm 1 joints vs reference [rad]", j, JOINT_SERIES, arm[0]),
                     _view("Arm 2 joints vs reference [rad]", j, JOINT_SERIES, arm[1]),
-                    _view("Joint errors [rad]", j, JOINT_SERIES, JOINT_SERIES[12:]),
                     _view("Object error [mm]", g, GRASP_SERIES, ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err"]),
                     _view("Sliding variables [rad/s]", c, CONTROL_SERIES, CONTROL_SERIES[6:]),
                 ),
@@ -153,7 +166,17 @@ def blueprint() -> rrb.Blueprint:
                     _view("Tangential forces [N]", g, GRASP_SERIES, ["f1_ty", "f1_tz", "f2_ty", "f2_tz"]),
                     _view("mu_req [-]", g, GRASP_SERIES, ["mu1", "mu2"]),
                 ),
-                _view("Torques [N m]", c, CONTROL_SERIES, CONTROL_SERIES[:6]),
+                rrb.Tabs(
+                    _view("Torques [N m]", c, CONTROL_SERIES, CONTROL_SERIES[:6]),
+                    _view(
+                        f"Torques, {1e3 * (ZOOM[1] - ZOOM[0]):.0f} ms from {ZOOM[0]:g} s [N m]",
+                        c,
+                        CONTROL_SERIES,
+                        CONTROL_SERIES[:6],
+                        time_ranges=_zoom(),
+                    ),  # fmt: skip
+                    active_tab=1,  # the switching (a sign SMC's chattering) visible without zooming
+                ),
                 row_shares=[3, 2, 2],
             ),
             column_shares=[2, 3],
