@@ -338,6 +338,13 @@ def tune_main(argv: Sequence[str] | None = None) -> None:
     tune(argv)
 
 
+def compare_main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-compare RUN RUN ... -o compare.rrd``: runs overlaid in one Rerun recording."""
+    from dualarm.sinks.compare import main as compare
+
+    compare(argv)
+
+
 def report_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-report RESULTS_DIR``: build the report of a results folder (see :mod:`dualarm.report`)."""
     from dualarm.report.cli import main as report

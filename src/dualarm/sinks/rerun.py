@@ -317,6 +317,31 @@ def _scalars(values: np.ndarray) -> list[rr.ComponentColumn]:
     return [_column(_SCALARS, flat, values.shape[1])]
 
 
+def arm_points(q: np.ndarray, arm: Any) -> np.ndarray:
+    """Base, shoulder, elbow and end-effector of both arms, shape (m, 2, 4, 3) [m], world frame.
+
+    Parameters
+    ----------
+    q : ndarray, shape (m, 6)
+        Joint angles [rad], arm 1's three then arm 2's.
+    arm : dualarm.ArmConfig
+    """
+    m = q.shape[0]
+    pts = np.zeros((m, 2, 4, 3))
+    for a, bx in enumerate((-0.5 * arm.base_separation, 0.5 * arm.base_separation)):
+        q1, q2, q3 = (q[:, 3 * a + j] for j in range(3))
+        c1, s1 = np.cos(q1), np.sin(q1)
+        c2, s2 = np.cos(q2), np.sin(q2)
+        c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
+        r_e = arm.l2 * c2
+        r = r_e + arm.l3 * c23
+        pts[:, a, :, 0] = bx
+        pts[:, a, 1, 2] = arm.l1
+        pts[:, a, 2] += np.column_stack([r_e * c1, r_e * s1, arm.l1 + arm.l2 * s2])
+        pts[:, a, 3] += np.column_stack([r * c1, r * s1, arm.l1 + arm.l2 * s2 + arm.l3 * s23])
+    return pts
+
+
 def served_urls() -> list[str]:
     """URLs of the gRPC servers this process hosts (``rerun.mode=serve``); they stop at exit.
 
@@ -545,22 +570,8 @@ class RerunSink(StreamSink):
 
     def _arm_points(self, rows: np.ndarray) -> np.ndarray:
         """Base, shoulder, elbow and end-effector of both arms, shape (m, 2, 4, 3) [m]."""
-        arm = self._config.arm
-        col = self._col
-        m = rows.shape[0]
-        pts = np.zeros((m, 2, 4, 3))
-        for a, bx in enumerate((-0.5 * arm.base_separation, 0.5 * arm.base_separation)):
-            q1, q2, q3 = (rows[:, col[f"q{a + 1}{j}"]] for j in (1, 2, 3))
-            c1, s1 = np.cos(q1), np.sin(q1)
-            c2, s2 = np.cos(q2), np.sin(q2)
-            c23, s23 = np.cos(q2 + q3), np.sin(q2 + q3)
-            r_e = arm.l2 * c2
-            r = r_e + arm.l3 * c23
-            pts[:, a, :, 0] = bx
-            pts[:, a, 1, 2] = arm.l1
-            pts[:, a, 2] += np.column_stack([r_e * c1, r_e * s1, arm.l1 + arm.l2 * s2])
-            pts[:, a, 3] += np.column_stack([r * c1, r * s1, arm.l1 + arm.l2 * s2 + arm.l3 * s23])
-        return pts
+        q = rows[:, [self._col[f"q{a}{j}"] for a in (1, 2) for j in (1, 2, 3)]]
+        return arm_points(q, self._config.arm)
 
     def _send_scene(self, rec: rr.RecordingStream, rows: np.ndarray, t_ns: np.ndarray, steps: np.ndarray) -> None:
         """Frames of the 3D scene at the given rows (already subsampled)."""

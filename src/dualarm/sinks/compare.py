@@ -1,0 +1,162 @@
+"""Several runs in one Rerun recording, overlaid: ``dualarm-compare RUN... -o compare.rrd``.
+
+The viewer shows one recording at a time, so a comparison is a recording of its own. From the
+runs' ``timeseries.parquet`` files (nothing is simulated again) it writes:
+
+- ``compare/errors/e{ij}/<label>``: every run's joint error on one plot per joint [mrad];
+- ``compare/diff/e{ij}``: the second run minus the first, per joint [mrad] (over the steps both
+  ran: a run that lost the object is shorter);
+- ``compare/forces/f{i}_n/<label>``: the normal forces [N], with the 5 N target;
+- ``compare/torques/tau{ij}/<label>``: the torques [N m];
+- ``world/<label>/arms``: both arms of every run in one 3D scene, every 20 ms; the first run
+  solid, the others as faint ghosts.
+
+Labels are the runs' names (their folder names), or ``--label`` for each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from dualarm.sinks.rerun import APPLICATION_ID, ARM_COLORS, TIMELINE_TIME, arm_points
+
+JOINTS = [f"{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
+SCENE_EVERY = 20  # control steps between two frames of the 3D scene
+GHOST_ALPHA = 70  # [0-255] the other runs' arms
+
+
+def _load(run: Path) -> tuple:
+    from dualarm import ArmConfig
+    from dualarm.io import read_timeseries
+
+    df, meta = read_timeseries(run)
+    arm = ArmConfig(**{k: v for k, v in (meta.get("config") or {}).get("arm", {}).items()})
+    return df, arm
+
+
+def write(runs: Sequence[Path], out: Path, labels: Sequence[str] | None = None) -> Path:
+    """Write the comparison recording of ``runs`` to ``out``; returns ``out``.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two runs, or labels that do not match the runs.
+    """
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    runs = [Path(r) for r in runs]
+    if len(runs) < 2:
+        raise ValueError("a comparison needs at least two runs")
+    labels = list(labels) if labels else [r.name for r in runs]
+    if len(labels) != len(runs) or len(set(labels)) != len(labels):
+        raise ValueError("give one distinct --label per run")
+    labels = [lb.replace("/", "_") for lb in labels]
+    data = [_load(r) for r in runs]
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=f"compare:{','.join(labels)}")
+    views = [
+        rrb.TimeSeriesView(name=f"e{j} [mrad]", origin=f"compare/errors/e{j}") for j in JOINTS
+    ]  # fmt: skip
+    diffs = [rrb.TimeSeriesView(name=f"{labels[1]} − {labels[0]}, e{j} [mrad]", origin=f"compare/diff/e{j}")
+             for j in JOINTS]  # fmt: skip
+    bp = rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="Scene (first run solid, the others ghosts)", origin="world"),
+            rrb.Vertical(
+                rrb.Tabs(
+                    rrb.Grid(*views, grid_columns=3, name="Joint errors"),
+                    rrb.Grid(*diffs, grid_columns=3, name="Differences"),
+                ),  # fmt: skip
+                rrb.Tabs(
+                    rrb.Grid(
+                        *[rrb.TimeSeriesView(name=f"F{i} normal [N]", origin=f"compare/forces/f{i}_n") for i in (1, 2)],
+                        grid_columns=2,
+                        name="Normal forces",
+                    ),  # fmt: skip
+                    rrb.Grid(
+                        *[rrb.TimeSeriesView(name=f"tau{j} [N m]", origin=f"compare/torques/tau{j}") for j in JOINTS],
+                        grid_columns=3,
+                        name="Torques",
+                    ),  # fmt: skip
+                ),
+                row_shares=[3, 2],
+            ),
+            column_shares=[2, 3],
+        ),
+        collapse_panels=True,
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rec.save(str(out), default_blueprint=bp)
+    palette = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
+
+    def series(path: str, t: np.ndarray, values: np.ndarray, color: tuple, name: str) -> None:
+        rec.log(path, rr.SeriesLines(colors=[color], names=[name]), static=True)
+        rec.send_columns(
+            path,
+            indexes=[rr.TimeColumn(TIMELINE_TIME, duration=np.round(t * 1e9).astype("timedelta64[ns]"))],
+            columns=rr.Scalars.columns(scalars=values),
+        )
+
+    for k, ((df, _), label) in enumerate(zip(data, labels, strict=True)):
+        t = df["t"].to_numpy()
+        color = palette[k % len(palette)]
+        for j in JOINTS:
+            series(f"compare/errors/e{j}/{label}", t, 1e3 * df[f"e{j}"].to_numpy(), color, label)
+            series(f"compare/torques/tau{j}/{label}", t, df[f"tau{j}"].to_numpy(), color, label)
+        for i in (1, 2):
+            series(f"compare/forces/f{i}_n/{label}", t, df[f"f{i}_n"].to_numpy(), color, label)
+    t0 = data[0][0]["t"].to_numpy()
+    for i in (1, 2):
+        rec.log(f"compare/forces/f{i}_n/target", rr.SeriesLines(colors=[(128, 128, 128)], names=["5 N"]), static=True)
+        rec.send_columns(
+            f"compare/forces/f{i}_n/target",
+            indexes=[rr.TimeColumn(TIMELINE_TIME, duration=np.round(t0 * 1e9).astype("timedelta64[ns]"))],
+            columns=rr.Scalars.columns(scalars=np.full(len(t0), 5.0)),
+        )
+    (a, _), (b, _) = data[0], data[1]
+    n = min(len(a), len(b))
+    for j in JOINTS:
+        diff = 1e3 * (b[f"e{j}"].to_numpy()[:n] - a[f"e{j}"].to_numpy()[:n])
+        series(f"compare/diff/e{j}", a["t"].to_numpy()[:n], diff, (200, 200, 200), f"{labels[1]} − {labels[0]}")
+    for k, ((df, arm), label) in enumerate(zip(data, labels, strict=True)):
+        q = df[[f"q{j}" for j in JOINTS]].to_numpy()[::SCENE_EVERY]
+        t = df["t"].to_numpy()[::SCENE_EVERY]
+        pts = arm_points(q, arm)
+        alpha = 255 if k == 0 else GHOST_ALPHA
+        colors = [(*c, alpha) for c in ARM_COLORS]
+        for frame, when in enumerate(t):
+            rec.set_time(TIMELINE_TIME, duration=float(when))
+            rec.log(f"world/{label}/arms", rr.LineStrips3D(list(pts[frame]), colors=colors, radii=0.008))
+    rec.flush()
+    rec.disconnect()
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """``dualarm-compare RUN RUN [RUN ...] -o compare.rrd [--label L ...]``."""
+    from dualarm.cli.errors import fail
+
+    prog = "dualarm-compare"
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="Overlay several runs (their timeseries.parquet) in one Rerun recording: joint errors, "
+        "their difference, forces and torques on shared plots, the arms of every run in one 3D scene.",
+    )
+    parser.add_argument("runs", nargs="+", help="run folders (each with a timeseries.parquet)")
+    parser.add_argument("-o", "--out", default="compare.rrd", help="the recording to write (default compare.rrd)")
+    parser.add_argument("--label", action="append", default=None, help="a label per run, in order")
+    args = parser.parse_args(argv)
+    runs = [Path(r) for r in args.runs]
+    for r in runs:
+        if not (r / "timeseries.parquet").is_file():
+            fail(f"{r}: no timeseries.parquet (run it with timeseries=true)", prog=prog)
+    try:
+        out = write(runs, Path(args.out), args.label)
+    except ValueError as exc:
+        fail(str(exc), prog=prog)
+    print(f"{out}: {len(runs)} runs overlaid; open it with `rerun {out}`", file=sys.stdout)
