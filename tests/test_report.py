@@ -439,3 +439,21 @@ def test_unit_readings_follow_from_the_table(sweep):
     assert shown["deg² s"][4] == f"{np.mean(np.abs(np.array(d)) <= 1):.0%}"
     printed = float(shown["rad² s as printed"][2])
     assert printed == pytest.approx(float(shown["deg² s"][2]) + np.log10(DEG2), abs=0.011)  # one factor apart
+
+
+def test_a_sweep_changes_one_thing_at_a_time():
+    """noise=encoder changes the velocity estimator as well as sigma: the lines of a sigma sweep are split by it."""
+    from types import SimpleNamespace
+
+    from dualarm.report.figures import series_columns
+    from dualarm.report.load import CHOICES
+
+    rows = []
+    for sigma, velocity, noise in ((0.0, "ideal", "none"), (1e-4, "filtered_difference", "encoder"),
+                                   (1e-3, "filtered_difference", "encoder")):  # fmt: skip
+        rows.append({**{c: "x" for c in CHOICES}, "noise": noise, "cfg.noise.sigma": sigma,
+                     "cfg.noise.velocity": velocity, "cfg.noise.name": noise})  # fmt: skip
+    res = SimpleNamespace(runs=pd.DataFrame(rows))
+    assert "cfg.noise.velocity" in series_columns(res, "cfg.noise.sigma", [])
+    res.runs["cfg.noise.velocity"] = "filtered_difference"  # nothing else changes: one line
+    assert series_columns(res, "cfg.noise.sigma", []) == []

@@ -287,7 +287,15 @@ def series_columns(res: Results, param: str, swept: list[str]) -> list[str]:
     """
     group = param[len(CFG) :].split(".")[0]
     cols = [c for c in CHOICES if res.runs[c].nunique() > 1 and (param in swept or c != group)]
-    return cols + [c for c in swept if c != param]
+    # one thing at a time: another key of the same group that changes with the option (noise=encoder
+    # switches noise.velocity to the filtered difference as well as sigma) splits the lines too
+    runs = res.runs
+    same_group = [
+        c for c in runs.columns
+        if c.startswith(f"{CFG}{group}.") and c != param and not c.endswith(".name")
+        and runs[c].astype(str).nunique() > 1
+    ]  # fmt: skip
+    return cols + [c for c in swept if c != param] + [c for c in same_group if c not in swept]
 
 
 def sweep_params(res: Results) -> list[str]:
