@@ -11,6 +11,8 @@ import math
 import re
 import shutil
 import struct
+import subprocess
+import sys
 from importlib import resources
 from pathlib import Path
 
@@ -457,3 +459,14 @@ def test_a_sweep_changes_one_thing_at_a_time():
     assert "cfg.noise.velocity" in series_columns(res, "cfg.noise.sigma", [])
     res.runs["cfg.noise.velocity"] = "filtered_difference"  # nothing else changes: one line
     assert series_columns(res, "cfg.noise.sigma", []) == []
+
+
+def test_the_report_package_imports_light():
+    """``dualarm-report --help`` answers at once: the package loads no pandas, scipy or matplotlib until a report
+    is built (checked by what is imported, not by a timing)."""
+    code = (
+        "import sys, dualarm.report, dualarm.report.cli; "
+        "print(sorted(m for m in ('pandas', 'scipy', 'matplotlib', 'numba') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
