@@ -266,6 +266,9 @@ def test_figures_are_valid_pngs(sweep):
         "forces_square",
         "control_circle",  # torques and sliding variables with the switching zoom
         "ise_bars",  # ISE per joint beside the paper's, log scale
+        "overlay_ee_error",  # SMC and PD on one shared scale
+        "square_corners",  # the square's corners shaded (paper fig. 9)
+        "paths_3d_circle",  # the paths in 3D and from the side
     }
     assert expected <= names
     # captions say what the figure shows: the drop marker only where a run lost the object
@@ -470,3 +473,22 @@ def test_the_report_package_imports_light():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_the_corner_shading_finds_the_four_arcs_of_the_square():
+    """``_on_arc`` flags the steps where the object's reference runs on a rounded corner: every flagged point lies
+    on one of the four arcs (0.03 m from its centre, to 0.5 mm: the finite differences at the arc's ends), and
+    there are four such stretches in the lap."""
+    from dualarm import Config, simulate
+    from dualarm.report.figures import _on_arc
+
+    cfg = Config().replace(path="square")
+    df = simulate(cfg).to_pandas()
+    arc = _on_arc(df)
+    p = df[["obj_x_ref", "obj_y_ref"]].to_numpy()[arc]
+    c = np.array(cfg.path.center[:2])
+    off = 0.5 * cfg.path.side - cfg.path.corner_radius
+    centres = np.array([c + (sx * off, sy * off) for sx in (-1, 1) for sy in (-1, 1)])
+    dist = np.min(np.linalg.norm(p[:, None, :] - centres[None], axis=2), axis=1)
+    np.testing.assert_allclose(dist, cfg.path.corner_radius, atol=5e-4)
+    assert int(np.sum(np.diff(arc.astype(int)) == 1)) == 4

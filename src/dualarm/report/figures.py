@@ -239,6 +239,129 @@ def control_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None
     )
 
 
+def _ee_error_mm(df: pd.DataFrame, arm: int) -> np.ndarray:
+    d = df[[f"ee{arm}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{arm}_{c}_ref" for c in "xyz"]].to_numpy()
+    return 1e3 * np.linalg.norm(d, axis=1)
+
+
+def overlay_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None:
+    """SMC and PD on one shared (log) scale: end-effector error of arm 1 per path, the difference is the point."""
+    paths = {}
+    for c in chosen:
+        paths.setdefault(c.scenario.label, []).append(c)
+    paths = {k: v for k, v in paths.items() if {"smc", "pd"} <= {c.controller for c in v}}
+    if not paths:
+        return None
+    fig, axes = _subplots(1, len(paths), (6 * len(paths), 3.8), sharey=True)
+    styles = {"smc": dict(color="tab:blue"), "pd": dict(color="tab:red")}
+    for ax, (label, cs) in zip(axes[0], paths.items(), strict=True):
+        for c in sorted(cs, key=lambda c: controller_order(c.controller)):
+            df = res.timeseries(_pick(c))
+            ax.semilogy(df["t"], np.maximum(_ee_error_mm(df, 1), 1e-4), lw=1, label=c.controller,
+                        **styles.get(c.controller, {}))  # fmt: skip
+        ax.set_title(label)
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    axes[0, 0].set_ylabel("arm 1 end-effector error [mm]")
+    path = out / "overlay_ee_error.png"
+    _save(fig, path)
+    return Figure(
+        path,
+        "SMC and PD on one scale: end-effector error of arm 1",
+        "Both controllers on the same logarithmic axis, so that their gap reads directly: PD sags under the "
+        "load (millimetres, steady), SMC tracks to a fraction of that. Runs: "
+        f"{_names(res, [_pick(c) for cs in paths.values() for c in cs])}.",
+    )
+
+
+def _on_arc(df: pd.DataFrame) -> np.ndarray:
+    """Control steps where the object's reference is on a rounded corner (curvature above half the arc's)."""
+    t = df["t"].to_numpy()
+    p = df[["obj_x_ref", "obj_y_ref"]].to_numpy()
+    v = np.gradient(p, t, axis=0)
+    a = np.gradient(v, t, axis=0)
+    speed = np.linalg.norm(v, axis=1)
+    cross = np.abs(v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.where(speed > 1e-3, cross / speed**3, 0.0)
+    return kappa > 0.5 / 0.03  # the corners' radius is 0.03 m: curvature 33 1/m on them, 0 on the straights
+
+
+def corner_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None:
+    """The square's corners (paper fig. 9): the object's error against t with the corner arcs shaded."""
+    if not chosen:
+        return None
+    fig, axes = _subplots(1, len(chosen), (6 * len(chosen), 3.8), sharey=True)
+    for ax, cell in zip(axes[0], chosen, strict=True):
+        df = res.timeseries(_pick(cell))
+        t = df["t"].to_numpy()
+        err = 1e3 * np.linalg.norm(
+            df[["obj_x", "obj_y", "obj_z"]].to_numpy() - df[["obj_x_ref", "obj_y_ref", "obj_z_ref"]].to_numpy(), axis=1
+        )
+        arc = _on_arc(df)
+        ax.fill_between(t, 0, 1, where=arc, color="orange", alpha=0.25, transform=ax.get_xaxis_transform(),
+                        label="reference on a corner arc")  # fmt: skip
+        ax.plot(t, err, lw=1, color="tab:blue" if cell.controller == "smc" else "tab:red", label=cell.controller)
+        ax.set_title(f"{cell.scenario.label}: {cell.controller}")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    axes[0, 0].set_ylabel("object position error [mm]")
+    path = out / "square_corners.png"
+    _save(fig, path)
+    return Figure(
+        path,
+        "The square's corners (paper fig. 9)",
+        "The object's position error, with the intervals where its reference runs on a rounded corner shaded "
+        "(curvature above 17 1/m; the arcs have 33 1/m). Where a straight meets an arc the reference acceleration "
+        f"steps, and the error jumps there: the paper's deviation at the corners. Runs: "
+        f"{_names(res, [_pick(c) for c in chosen])}.",
+    )
+
+
+def paths_3d_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None:
+    """Desired and followed end-effector paths in 3D and from the side (x-z), beside the top view."""
+    if not chosen:
+        return None
+    cell = chosen[0]
+    df = res.timeseries(_pick(cell))
+    fig = MplFigure(figsize=(11, 4.5))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    side = fig.add_subplot(1, 2, 2)
+    for i in (1, 2):
+        ax3.plot(df[f"ee{i}_x_ref"], df[f"ee{i}_y_ref"], df[f"ee{i}_z_ref"], "--", color="k", lw=0.8)
+        ax3.plot(df[f"ee{i}_x"], df[f"ee{i}_y"], df[f"ee{i}_z"], color=ARM_COLORS[i], lw=1.2, label=f"arm {i}")
+        side.plot(df[f"ee{i}_x"], 1e3 * (df[f"ee{i}_z"] - df[f"ee{i}_z_ref"]), color=ARM_COLORS[i], lw=1.2,
+                  label=f"arm {i}")  # fmt: skip
+    # true proportions in 3D (the same span on every axis): the plane of the path, not its sub-mm ripple
+    xs = np.concatenate([df[f"ee{i}_{c}_ref"].to_numpy() for i in (1, 2) for c in "xy"])
+    half = 0.5 * (xs.max() - xs.min())
+    zc = float(df["ee1_z_ref"].mean())
+    ax3.set_zlim(zc - half, zc + half)
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("z [m]")
+    ax3.legend(fontsize=8)
+    side.axhline(0, color="k", ls="--", lw=0.8)
+    side.set_xlabel("x [m]")
+    side.set_ylabel("height error z − z_desired [mm]")
+    side.set_title("side view: height error against x")
+    side.grid(alpha=0.3)
+    side.legend(fontsize=8)
+    path = out / "paths_3d_circle.png"
+    _save(fig, path)
+    return Figure(
+        path,
+        f"Paths in 3D and from the side, {cell.scenario.label}: {cell.controller}",
+        "Left, the horizontal circle in true proportions (dashed: desired). Right, seen from the side: the "
+        "end-effectors' height error against x, in mm, which the 3D view cannot show: they stay in their plane to "
+        "a fraction of a millimetre (the weight's sag is pre-compensated in the commands). Run: "
+        f"{_names(res, [_pick(cell)])}.",
+    )
+
+
 def ise_bars_figure(cells: list[Cell], out: Path) -> Figure | None:
     """ISE per joint, log scale: our controllers beside the paper's SMC and PD, per scenario of the paper."""
     from dualarm.report.tables import JOINTS, THETA, _paper_values, paper_table2
@@ -445,6 +568,11 @@ def all_figures(res: Results, cells: list[Cell], out: Path) -> list[Figure]:
     )
     figs.append(force_figure(res, _cells_with_ts(res, cells, "square"), "forces_square", "Contact forces, square", out))
     figs.append(control_figure(res, _cells_with_ts(res, cells, "circle"), out))
+    figs.append(
+        overlay_figure(res, [*_cells_with_ts(res, cells, "circle"), *_cells_with_ts(res, cells, "square")], out)
+    )
+    figs.append(corner_figure(res, _cells_with_ts(res, cells, "square"), out))
+    figs.append(paths_3d_figure(res, _cells_with_ts(res, cells, "circle"), out))
     figs.append(ise_bars_figure(cells, out))
     noise_cells = _cells_with_ts(res, cells, "noise_sigma_0.1")
     for label in dict.fromkeys(c.scenario.label for c in noise_cells):
