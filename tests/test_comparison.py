@@ -7,8 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dualarm.report.comparison import compare, headline, holm
+from dualarm.report.comparison import compare, headline
 from dualarm.report.tables import ISE_COLS
+from dualarm.stats import holm
 
 
 def test_holm_matches_the_step_down_procedure_by_hand():

@@ -351,17 +351,14 @@ def critical(
 
 def drop_curve(values: Sequence[float], dropped: Sequence[bool]) -> pd.DataFrame:
     """P(drop) at each value with its Wilson 95 % interval: columns value, runs, drops, p, low, high."""
-    from scipy.stats import binomtest
-
-    def wilson(k: int, n: int) -> tuple[float, float]:
-        ci = binomtest(k, n).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
-        return float(ci.low), float(ci.high)
+    from dualarm.stats import wilson
 
     df = pd.DataFrame({"value": np.asarray(values, float), "drop": np.asarray(dropped, bool)})
     g = df.groupby("value")["drop"].agg(["size", "sum"]).reset_index()
     g.columns = ["value", "runs", "drops"]
     g["p"] = g["drops"] / g["runs"]
-    lows, highs = zip(*(wilson(int(k), int(n)) for k, n in zip(g["drops"], g["runs"], strict=True)), strict=True)
+    intervals = [wilson(int(k), int(n), CONFIDENCE) for k, n in zip(g["drops"], g["runs"], strict=True)]
+    lows, highs = zip(*intervals, strict=True)
     g["low"] = lows
     g["high"] = highs
     return g

@@ -1,8 +1,8 @@
 """Statistics of a Monte Carlo study: spreads, confidence intervals, paired comparisons.
 
-Input is a metrics table with one row per run (as :func:`dualarm.batch.read_batched`
-or :func:`dualarm.batch.merge_results` return): the grouping columns (``controller``,
-``scenario``), ``seed``, ``status`` and the metric columns of :mod:`dualarm.metrics`.
+Input is a metrics table with one row per run (as :func:`dualarm.io.read_metrics`
+returns): the grouping columns (``controller``, ``scenario``), ``seed``, ``status`` and the
+metric columns of :mod:`dualarm.metrics`.
 
 - :func:`summarize`: per group and metric, the number of runs, the mean, the sample
   standard deviation (``ddof = 1``) and the two-sided Student-t confidence interval of
@@ -11,6 +11,9 @@ or :func:`dualarm.batch.merge_results` return): the grouping columns (``controll
   numbers: both saw the same noise). Per metric, the fraction of seeds where A's value
   is lower (every default metric is an error: lower is better), and the Student-t
   interval of the mean paired difference ``A - B``.
+- :func:`wilcoxon_p`, :func:`holm`, :func:`wilson`: the tests the report's comparisons, its
+  scorecard and its robustness margins share (a signed-rank p-value, Holm's adjustment of a
+  family of them, a binomial proportion's interval).
 
 Only runs with ``status == "ok"`` enter the statistics: a failed run's ISE covers a
 partial interval and is not comparable. Failed runs are counted (``n_failed``), never
@@ -229,3 +232,42 @@ def paired(
                 }
             )
     return pd.DataFrame(rows)
+
+
+def wilcoxon_p(d: Sequence[float] | np.ndarray, min_n: int = 6) -> float:
+    """Two-sided Wilcoxon signed-rank p-value of paired differences ``d`` (NaN below ``min_n`` finite pairs).
+
+    NaN too when every difference is 0: there is nothing to rank.
+    """
+    d = np.asarray(d, dtype=float)
+    d = d[np.isfinite(d)]
+    if d.size < min_n or np.all(d == 0):
+        return float("nan")
+    return float(sps.wilcoxon(d).pvalue)
+
+
+def holm(p: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Holm's step-down adjustment of p-values (family-wise error control), in their order; NaN stays NaN.
+
+    Sort, scale the i-th smallest by ``m - i``, take the running maximum, cap at 1.
+    (``scipy.stats.false_discovery_control`` is Benjamini-Hochberg, not Holm.)
+    """
+    p = np.asarray(p, dtype=float)
+    out = np.full_like(p, np.nan)
+    ok = ~np.isnan(p)
+    q = p[ok]
+    m = len(q)
+    if m == 0:
+        return out
+    order = np.argsort(q)
+    adj = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * q[order]))
+    back = np.empty(m)
+    back[order] = adj
+    out[ok] = back
+    return out
+
+
+def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``k / n`` (``scipy.stats.binomtest``)."""
+    ci = sps.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)

@@ -7,10 +7,9 @@ controller B seed by seed (common random numbers: both saw the same noise):
 
 - the paired statistics of :func:`dualarm.stats.paired` on the total ISE and the chattering
   (fraction of seeds where A is lower, mean ratio, the 95 % interval of the mean of A - B);
-- a Wilcoxon signed-rank test of A - B per comparison (``scipy.stats.wilcoxon``), with the
-  p-values of the whole table adjusted by Holm's step-down method for the number of
-  comparisons made (``scipy.stats.false_discovery_control`` is Benjamini-Hochberg, not
-  Holm, so Holm is written out: sort, scale by m - i, running maximum);
+- a Wilcoxon signed-rank test of A - B per comparison (:func:`dualarm.stats.wilcoxon_p`),
+  with the p-values of the whole table adjusted by Holm's step-down method for the number
+  of comparisons made (:func:`dualarm.stats.holm`);
 - the runs each controller lost, counted, never averaged (a seed where either lost the
   object drops out of the pairs).
 """
@@ -19,7 +18,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pandas as pd
 
 from dualarm import stats
@@ -41,36 +39,10 @@ PAIRS = [
 ]
 
 
-def holm(p: np.ndarray) -> np.ndarray:
-    """Holm's step-down adjustment of p-values (family-wise error control), in their order."""
-    p = np.asarray(p, dtype=float)
-    out = np.full_like(p, np.nan)
-    ok = ~np.isnan(p)
-    q = p[ok]
-    m = len(q)
-    if m == 0:
-        return out
-    order = np.argsort(q)
-    adj = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * q[order]))
-    back = np.empty(m)
-    back[order] = adj
-    out[ok] = back
-    return out
-
-
 def applies(res: Results) -> bool:
     runs = res.runs
     tuned = {c for c in runs["controller"] if str(c).endswith("_tuned")}
     return bool(tuned) and runs.groupby(["controller", "scenario"])["seed"].nunique().max() >= 2
-
-
-def _wilcoxon(a: np.ndarray, b: np.ndarray) -> float:
-    from scipy.stats import wilcoxon
-
-    d = a - b
-    if d.size < 6 or np.all(d == 0):
-        return math.nan
-    return float(wilcoxon(a, b).pvalue)
 
 
 def compare(runs: pd.DataFrame) -> pd.DataFrame:
@@ -85,11 +57,12 @@ def compare(runs: pd.DataFrame) -> pd.DataFrame:
         for _, r in pair.iterrows():
             sub = df[(df["scenario"] == r["scenario"]) & df["controller"].isin([a, b]) & (df["status"] == "ok")]
             wide = sub.pivot_table(index="seed", columns="controller", values=r["metric"], aggfunc="first").dropna()
-            p = _wilcoxon(wide[a].to_numpy(float), wide[b].to_numpy(float)) if {a, b} <= set(wide.columns) else math.nan
+            both = {a, b} <= set(wide.columns)
+            p = stats.wilcoxon_p(wide[a].to_numpy(float) - wide[b].to_numpy(float)) if both else math.nan
             rows.append({**r.to_dict(), "a": a, "b": b, "p": p})
     out = pd.DataFrame(rows)
     if not out.empty:
-        out["p_holm"] = holm(out["p"].to_numpy())
+        out["p_holm"] = stats.holm(out["p"].to_numpy())
     return out
 
 

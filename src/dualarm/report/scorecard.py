@@ -63,15 +63,6 @@ class Claim:
     verdict: str = ""
 
 
-def _wilcoxon(d: np.ndarray) -> float:
-    from scipy.stats import wilcoxon
-
-    d = d[np.isfinite(d)]
-    if d.size < MIN_PAIRS or np.all(d == 0):
-        return math.nan
-    return float(wilcoxon(d).pvalue)
-
-
 def _ttest(x: np.ndarray, bound: float) -> float:
     from scipy.stats import ttest_1samp
 
@@ -118,7 +109,7 @@ def claims(runs: pd.DataFrame) -> list[Claim]:
         ps, lower = [], []
         for col in ISE_COLS:
             d = (a.loc[common, col] - b.loc[common, col]).to_numpy(float)
-            ps.append(_wilcoxon(d))
+            ps.append(stats.wilcoxon_p(d, MIN_PAIRS))
             lower.append(float(np.median(d)) < 0)
         ratio = np.exp(np.mean(np.log((a.loc[common, "ise_sum"] / b.loc[common, "ise_sum"]).to_numpy(float))))
         d_sum = (a.loc[common, "ise_sum"] - b.loc[common, "ise_sum"]).to_numpy(float)
@@ -157,7 +148,8 @@ def claims(runs: pd.DataFrame) -> list[Claim]:
         out.append(
             Claim("The square's corners give larger errors than the circle (SMC, worst end-effector error)",
                   "square against circle", len(common), f"square − circle median {sig(float(np.median(d)))} mm",
-                  f"{sig(lo)} … {sig(hi)} mm", f"{sig(r)}× the circle's", _wilcoxon(d), 1 if np.median(d) > 0 else -1)
+                  f"{sig(lo)} … {sig(hi)} mm", f"{sig(r)}× the circle's", stats.wilcoxon_p(d, MIN_PAIRS),
+                  1 if np.median(d) > 0 else -1)
         )  # fmt: skip
     parts = {c: (_ok(cells[(c, "circle")]), _ok(cells[(c, "circle + payload step")])) for c in ("smc", "pd")}
     common = None
@@ -173,7 +165,8 @@ def claims(runs: pd.DataFrame) -> list[Claim]:
         out.append(
             Claim("SMC is robust to the payload step: its ISE rises less than PD's", "circle, 1 N step at 2.3 s",
                   len(common), rise,
-                  f"SMC − PD rise: {sig(lo)} … {sig(hi)} rad²·s", f"SMC's rise {sig(r)}× PD's", _wilcoxon(d),
+                  f"SMC − PD rise: {sig(lo)} … {sig(hi)} rad²·s", f"SMC's rise {sig(r)}× PD's",
+                  stats.wilcoxon_p(d, MIN_PAIRS),
                   1 if np.median(d) < 0 else -1)
         )  # fmt: skip
     noisy = runs[(runs["controller"] == "smc") & (runs["noise"] == "gaussian_paper") & (runs["object"] == "default")]
@@ -181,22 +174,19 @@ def claims(runs: pd.DataFrame) -> list[Claim]:
         from scipy.stats import binomtest
 
         k, n = int((noisy["status"] != "ok").sum()), len(noisy)
-        test = binomtest(k, n, ALPHA)
-        ci = test.proportion_ci(method="wilson")
-        direction = -1 if ci.low > ALPHA else (1 if ci.high < ALPHA else 0)
+        low, high = stats.wilson(k, n)
+        direction = -1 if low > ALPHA else (1 if high < ALPHA else 0)
         out.append(
             Claim("SMC is robust to the paper's noise (σ² = 0.005 rad²): it keeps the object", "circle, paper's noise",
-                  n, f"object lost in {k}/{n} runs", f"P(lost) {ci.low:.0%} … {ci.high:.0%} (Wilson)",
-                  f"{k / n:.0%} lost", float(test.pvalue), direction, min_n=1)
+                  n, f"object lost in {k}/{n} runs", f"P(lost) {low:.0%} … {high:.0%} (Wilson)",
+                  f"{k / n:.0%} lost", float(binomtest(k, n, ALPHA).pvalue), direction, min_n=1)
         )  # fmt: skip
     _judge(out)
     return out
 
 
 def _judge(card: list[Claim]) -> None:
-    from dualarm.report.comparison import holm
-
-    adj = holm(np.array([c.p for c in card], dtype=float))
+    adj = stats.holm(np.array([c.p for c in card], dtype=float))
     for c, p in zip(card, adj, strict=True):
         c.p_holm = float(p)
         if c.n < c.min_n or not math.isfinite(p):
