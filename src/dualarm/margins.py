@@ -201,6 +201,18 @@ class Critical:
         return f"{f.format(self.value)} [{f.format(self.low)}, {f.format(self.high)}]"
 
 
+def _tally(values: np.ndarray, dropped: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The distinct values (sorted), the runs at each and the drops at each."""
+    grid, inverse = np.unique(values, return_inverse=True)
+    return grid, np.bincount(inverse).astype(float), np.bincount(inverse, weights=dropped)
+
+
+def _first_at_level(counts: np.ndarray, hits: np.ndarray, level: float) -> int | None:
+    """Index of the first value where the monotone (isotonic) P(drop) reaches ``level``; None if none does."""
+    above = np.nonzero(_isotonic(hits / counts, counts) >= level - 1e-12)[0]
+    return int(above[0]) if len(above) else None
+
+
 def _isotonic(p: np.ndarray, w: np.ndarray) -> np.ndarray:
     from scipy.optimize import isotonic_regression
 
@@ -314,10 +326,8 @@ def critical(
     d = np.asarray(dropped, dtype=float)
     if v.shape != d.shape or v.size == 0:
         raise ValueError("values and dropped must be non-empty and of one length")
-    grid, inverse = np.unique(v, return_inverse=True)
+    grid, counts, hits = _tally(v, d)
     u = np.log10(grid) if scale == "log" else grid
-    counts = np.bincount(inverse).astype(float)
-    hits = np.bincount(inverse, weights=d)
     back = (lambda x: 10.0**x) if scale == "log" else (lambda x: x)
     n = len(grid)
     logit = math.log(level / (1.0 - level))
@@ -329,13 +339,11 @@ def critical(
 
     # where the monotone (isotonic) estimate of P(drop) crosses the level: outside the values
     # run, the margin is censored; inside, the fit places it between two neighbouring values
-    fitted = _isotonic(hits / counts, counts)
-    above = np.nonzero(fitted >= level - 1e-12)[0]
-    if len(above) == 0:
+    i = _first_at_level(counts, hits, level)
+    if i is None:
         return Critical(float(grid[-1]), float(grid[-1]), math.inf, "above", int(v.size), int(n))
-    if above[0] == 0:
+    if i == 0:
         return Critical(float(grid[0]), -math.inf, float(grid[0]), "below", int(v.size), int(n))
-    i = int(above[0])
     uc = float(np.clip(estimate(hits)[0], u[0], u[-1]))
     rng = np.random.default_rng(seed)
     boot = rng.binomial(counts.astype(int)[None, :], (hits / counts)[None, :], size=(n_boot, n))
@@ -367,7 +375,7 @@ def drop_curve(values: Sequence[float], dropped: Sequence[bool]) -> pd.DataFrame
 # ---------------------------------------------------------------- runs -> margins
 
 
-def _runs_of(runs: pd.DataFrame, spec: Spec, param: Parameter, controller: str) -> pd.DataFrame:
+def _runs_of(runs: pd.DataFrame, param: Parameter, controller: str) -> pd.DataFrame:
     """The runs of one (parameter, controller): columns value, dropped."""
     from dualarm.report.load import CFG
 
@@ -397,7 +405,7 @@ def analyse(runs: pd.DataFrame, spec: Spec) -> pd.DataFrame:
     rows = []
     for param in spec.parameters:
         for ctrl in spec.controllers:
-            r = _runs_of(runs, spec, param, ctrl)
+            r = _runs_of(runs, param, ctrl)
             if r.empty:
                 continue
             c = critical(r["value"], r["dropped"], spec.level, param.scale)
@@ -413,7 +421,7 @@ def curves(runs: pd.DataFrame, spec: Spec) -> dict[str, dict[str, pd.DataFrame]]
     out: dict[str, dict[str, pd.DataFrame]] = {}
     for param in spec.parameters:
         for ctrl in spec.controllers:
-            r = _runs_of(runs, spec, param, ctrl)
+            r = _runs_of(runs, param, ctrl)
             if not r.empty:
                 out.setdefault(param.name, {})[ctrl] = drop_curve(r["value"], r["dropped"])
     return out
@@ -450,15 +458,10 @@ def bracket(values: Sequence[float], dropped: Sequence[bool], level: float) -> t
 
     None when it is reached at the lowest value or never (nothing to refine).
     """
-    v = np.asarray(values, float)
-    grid, inverse = np.unique(v, return_inverse=True)
-    counts = np.bincount(inverse).astype(float)
-    hits = np.bincount(inverse, weights=np.asarray(dropped, float))
-    fitted = _isotonic(hits / counts, counts)
-    above = np.nonzero(fitted >= level - 1e-12)[0]
-    if len(above) == 0 or above[0] == 0:
+    grid, counts, hits = _tally(np.asarray(values, float), np.asarray(dropped, float))
+    i = _first_at_level(counts, hits, level)
+    if i is None or i == 0:
         return None
-    i = int(above[0])
     return float(grid[i - 1]), float(grid[i])
 
 
@@ -468,7 +471,7 @@ def refine(spec: Spec, runs: pd.DataFrame) -> Stage:
     seeds = range(spec.first_seed, spec.first_seed + spec.refine_seeds)
     for param in spec.parameters:
         for ctrl in spec.controllers:
-            r = _runs_of(runs, spec, param, ctrl)
+            r = _runs_of(runs, param, ctrl)
             if r.empty:
                 continue
             b = bracket(r["value"], r["dropped"], spec.level)
