@@ -75,6 +75,12 @@ def _cells_with_ts(res: Results, cells: list[Cell], paper_row: str, label_prefix
     return sorted(out, key=lambda c: controller_order(c.controller))
 
 
+def _ee_error_mm(df: pd.DataFrame, arm: int) -> np.ndarray:
+    """End-effector position error of one arm against its command [mm], per control step."""
+    d = df[[f"ee{arm}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{arm}_{c}_ref" for c in "xyz"]].to_numpy()
+    return 1e3 * np.linalg.norm(d, axis=1)
+
+
 def _mark_failure(ax: Axes, res: Results, run_dir: str) -> None:
     row = res.runs[res.runs["run_dir"] == run_dir].iloc[0]
     if row["status"] != "ok" and not math.isnan(float(row["fail_time"])):
@@ -127,8 +133,7 @@ def error_figure(res: Results, chosen: list[Cell], name: str, title: str, note: 
             ax.legend(loc="upper right", fontsize=8)
         ax = axes[2, col]
         for i in (1, 2):
-            d = df[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
-            ax.plot(t, 1e3 * np.linalg.norm(d, axis=1), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
+            ax.plot(t, _ee_error_mm(df, i), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
         ax.set_ylabel("end-effector error [mm]")
         ax.set_xlabel("t [s]")
         ax.legend(loc="upper right", fontsize=8)
@@ -237,11 +242,6 @@ def control_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None
         f"every step, which is its chattering (total variation of the torques per second: {chat}). Runs: "
         f"{_names(res, [_pick(c) for c in chosen])}.",
     )
-
-
-def _ee_error_mm(df: pd.DataFrame, arm: int) -> np.ndarray:
-    d = df[[f"ee{arm}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{arm}_{c}_ref" for c in "xyz"]].to_numpy()
-    return 1e3 * np.linalg.norm(d, axis=1)
 
 
 def overlay_figure(res: Results, chosen: list[Cell], out: Path) -> Figure | None:
@@ -515,8 +515,7 @@ def overview_figure(res: Results, out: Path, limit: int = 4) -> Figure | None:
         df = res.timeseries(run_dir)
         t = df["t"].to_numpy()
         for i in (1, 2):
-            d = df[[f"ee{i}_{c}" for c in "xyz"]].to_numpy() - df[[f"ee{i}_{c}_ref" for c in "xyz"]].to_numpy()
-            axes[0, col].plot(t, 1e3 * np.linalg.norm(d, axis=1), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
+            axes[0, col].plot(t, _ee_error_mm(df, i), color=ARM_COLORS[i], lw=1, label=f"arm {i}")
             axes[1, col].plot(t, df[f"f{i}_n"], color=ARM_COLORS[i], lw=1, label=f"F{i}")
         fd = float(res.configs[run_dir]["object"]["squeeze_force"])
         axes[1, col].axhline(fd, color="k", ls="--", lw=1, label=f"desired {sig(fd)} N")

@@ -112,12 +112,7 @@ def write(runs: Sequence[Path], out: Path, labels: Sequence[str] | None = None) 
             series(f"compare/forces/f{i}_n/{label}", t, df[f"f{i}_n"].to_numpy(), color, label)
     t0 = data[0][0]["t"].to_numpy()
     for i in (1, 2):
-        rec.log(f"compare/forces/f{i}_n/target", rr.SeriesLines(colors=[(128, 128, 128)], names=["5 N"]), static=True)
-        rec.send_columns(
-            f"compare/forces/f{i}_n/target",
-            indexes=[rr.TimeColumn(TIMELINE_TIME, duration=np.round(t0 * 1e9).astype("timedelta64[ns]"))],
-            columns=rr.Scalars.columns(scalars=np.full(len(t0), 5.0)),
-        )
+        series(f"compare/forces/f{i}_n/target", t0, np.full(len(t0), 5.0), (128, 128, 128), "5 N")
     (a, _), (b, _) = data[0], data[1]
     n = min(len(a), len(b))
     for j in JOINTS:
