@@ -136,6 +136,13 @@ def with_seeds(planner, overrides: Sequence[str], n_seeds: int) -> list[str]:
     return [*rest, f"sim.seed=range({first},{first + n_seeds})"]
 
 
+def study_overrides(study: Study, extra: Sequence[str], out: str, force: bool) -> tuple[list[str], list[str]]:
+    """The overrides every job of a study gets: (Hydra's own, the task's), from the command line's."""
+    from dualarm.cli.compose import split_hydra
+
+    return split_hydra([f"study={study.name}", f"out_root={out}", *(["force=true"] if force else []), *extra])
+
+
 def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seeds: int | None):
     """The plan of every block of a study.
 
@@ -147,11 +154,10 @@ def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seed
         ``block -> (the overrides of its sweep, the task overrides of each of its jobs)``.
     """
     from dualarm.cli import check_writable
-    from dualarm.cli.compose import planner, split_hydra
+    from dualarm.cli.compose import planner
 
     pl = planner()
-    common = [f"study={study.name}", f"out_root={out}", *(["force=true"] if force else []), *extra]
-    hydra_ovs, common_task = split_hydra(common)
+    hydra_ovs, common_task = study_overrides(study, extra, out, force)
     jobs, scenarios, expected, per_block = [], [], [], {}
     for block, ovs in study.blocks.items():
         ovs = with_seeds(pl, ovs, n_seeds) if n_seeds is not None else list(ovs)
@@ -278,14 +284,13 @@ def _margins(study: Study, args: argparse.Namespace) -> int:
     """Run a margins study (:mod:`dualarm.margins`): the coarse grid, then the refinement, then the report."""
     from dualarm import margins
     from dualarm.cli import check_writable, prepare_kernel
-    from dualarm.cli.compose import planner, split_hydra
+    from dualarm.cli.compose import planner
     from dualarm.engine import Progress, execute, exit_code, summary
     from dualarm.report.load import load
 
     spec = margins.Spec.from_mapping(study.margins)
     pl = planner()
-    common = [f"study={study.name}", f"out_root={args.out}", *(["force=true"] if args.force else []), *args.overrides]
-    hydra_ovs, common_task = split_hydra(common)
+    hydra_ovs, common_task = study_overrides(study, args.overrides, args.out, args.force)
     first = margins.coarse(spec)
     plan = pl.plan([[*o, *common_task] for _, o in first.jobs], hydra_ovs)
     study_dir = plan.study_dirs[0]

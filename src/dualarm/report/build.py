@@ -110,17 +110,21 @@ def _ranges(values: list[int]) -> str:
     return ", ".join(out)
 
 
+def _sources(res: Results) -> str:
+    """The folder(s) a report reads."""
+    return ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
+
+
 def _margins_document(res: Results, spec, fig_dir: Path, now: str) -> tuple[list[Block], Table, dict]:
     """The report of a margins study: its margins, what the runs did, its provenance (no Table 2)."""
     runs = res.runs
     n_fail = int((runs["status"] != "ok").sum())
-    sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),
         Para(
-            f"Built {now} by dualarm {_version()} from {sources} — {len(runs)} run(s) of a robustness-margins study, "
-            f"{len(runs) - n_fail} held the object and {n_fail} lost it (past a margin, losing it is what these runs "
-            "measure). This report reads only what the runs wrote; nothing was simulated again. The model:",
+            f"Built {now} by dualarm {_version()} from {_sources(res)} — {len(runs)} run(s) of a robustness-margins "
+            f"study, {len(runs) - n_fail} held the object and {n_fail} lost it (past a margin, losing it is what these "
+            "runs measure). This report reads only what the runs wrote; nothing was simulated again. The model:",
             link=("model.md", "model.md"),
         ),
     ]
@@ -174,11 +178,10 @@ def _document(res: Results, out_dir: Path, fig_dir: Path) -> tuple[list[Block], 
         items.append(mc_text)
     if cmp_blocks:
         items += comparison_headline(cmp_table, res.runs)
-    sources = ", ".join(str(r) for r in res.roots) if res.roots else str(res.root)
     blocks: list[Block] = [
         Heading(1, f"dualarm report: {res.root.resolve().name}"),
         Para(
-            f"Built {now} by dualarm {_version()} from {sources} — {len(runs)} run(s), {len(runs) - n_fail} ok, "
+            f"Built {now} by dualarm {_version()} from {_sources(res)} — {len(runs)} run(s), {len(runs) - n_fail} ok, "
             f"{n_fail} failed. This report reads only what the runs wrote (their Parquet files and embedded "
             "configs); nothing was simulated again. 'MODEL §n' is a section of the model this version of dualarm "
             "simulates, copied beside this report:",

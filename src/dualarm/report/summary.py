@@ -183,7 +183,7 @@ def friction_sentences(res: Results) -> list[str]:
         mu_default = float(dflt.iloc[0]) if len(dflt) else math.nan
         if not math.isnan(mu_default) and lowest > mu_default:
             needs_high.append(f"{label} (holds from μ = {sig(lowest)})")
-        elif outcome[mus[0]] is np.False_ or not outcome[mus[0]]:
+        elif not outcome[mus[0]]:
             lost_low.append(f"{label} (lost at μ = {sig(mus[0])})")
         else:
             holds_default.append(label)
