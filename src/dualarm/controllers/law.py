@@ -84,6 +84,26 @@ def model_torques(Ph, qm, qdm, v1, v2, v3, a1, a2, a3, fhat, i, tau):
     return m11, m22, m23, m33
 
 
+@njit(cache=True, inline="always", fastmath=arm.FASTMATH)
+def sliding_model(Ph, G, k, qm, qdm, qr, qdr, qddr, fhat, i, tau, sv):
+    """The part the sliding-mode laws share, for the arm whose joints start at ``i``.
+
+    With the slopes ``lam = G[k:k+3]``: the surface ``s = lam e + de`` into ``sv`` and the
+    model torques ``M^ qdd_r + C^ qd_r + G^ + J^T fhat`` of the reference velocity
+    ``qd_r = qd_d + lam e`` and its derivative ``qdd_r = qdd_d + lam de`` into ``tau``.
+    Returns the entries of ``M^`` (M11, M22, M23, M33).
+    """
+    e1, e2, e3 = qr[i] - qm[i], qr[i + 1] - qm[i + 1], qr[i + 2] - qm[i + 2]
+    de1, de2, de3 = qdr[i] - qdm[i], qdr[i + 1] - qdm[i + 1], qdr[i + 2] - qdm[i + 2]
+    sv[i] = G[k] * e1 + de1
+    sv[i + 1] = G[k + 1] * e2 + de2
+    sv[i + 2] = G[k + 2] * e3 + de3
+    return model_torques(
+        Ph, qm, qdm, qdr[i] + G[k] * e1, qdr[i + 1] + G[k + 1] * e2, qdr[i + 2] + G[k + 2] * e3,
+        qddr[i] + G[k] * de1, qddr[i + 1] + G[k + 1] * de2, qddr[i + 2] + G[k + 2] * de3, fhat, i, tau,
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def _call(law, Ph, G, qm, qdm, qr, qdr, qddr, fhat, state, dt, tau, sv):  # pragma: no cover - compiled
     law(Ph, G, qm, qdm, qr, qdr, qddr, fhat, state, dt, tau, sv)

@@ -7,7 +7,7 @@ import math
 from numba import njit
 
 from dualarm.controllers import law
-from dualarm.controllers.law import compiled_law, model_torques
+from dualarm.controllers.law import compiled_law, sliding_model
 from dualarm.model import arm
 from dualarm.model.cache import drop_if_stale
 
@@ -43,14 +43,6 @@ def smc_law(Ph, G, qm, qdm, qr, qdr, qddr, fhat, state, dt, tau, sv):
     eps = G[1]
     for a in range(2):
         i = 3 * a
-        e1, e2, e3 = qr[i] - qm[i], qr[i + 1] - qm[i + 1], qr[i + 2] - qm[i + 2]
-        de1, de2, de3 = qdr[i] - qdm[i], qdr[i + 1] - qdm[i + 1], qdr[i + 2] - qdm[i + 2]
-        sv[i] = G[2] * e1 + de1
-        sv[i + 1] = G[3] * e2 + de2
-        sv[i + 2] = G[4] * e3 + de3
-        model_torques(
-            Ph, qm, qdm, qdr[i] + G[2] * e1, qdr[i + 1] + G[3] * e2, qdr[i + 2] + G[4] * e3,
-            qddr[i] + G[2] * de1, qddr[i + 1] + G[3] * de2, qddr[i + 2] + G[4] * de3, fhat, i, tau,
-        )  # fmt: skip
+        sliding_model(Ph, G, 2, qm, qdm, qr, qdr, qddr, fhat, i, tau, sv)  # lam = G[2:5]
         for j in range(3):
             tau[i + j] += G[5 + j] * _phi(kind, sv[i + j], eps)

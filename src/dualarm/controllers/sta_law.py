@@ -7,7 +7,7 @@ import math
 from numba import njit
 
 from dualarm.controllers import law
-from dualarm.controllers.law import compiled_law, model_torques
+from dualarm.controllers.law import compiled_law, sliding_model
 from dualarm.model import arm
 from dualarm.model.cache import drop_if_stale
 
@@ -33,15 +33,7 @@ def _twist(G, sv, state, dt, i, j):
 def sta_law(Ph, G, qm, qdm, qr, qdr, qddr, fhat, state, dt, tau, sv):
     for a in range(2):
         i = 3 * a
-        e1, e2, e3 = qr[i] - qm[i], qr[i + 1] - qm[i + 1], qr[i + 2] - qm[i + 2]
-        de1, de2, de3 = qdr[i] - qdm[i], qdr[i + 1] - qdm[i + 1], qdr[i + 2] - qdm[i + 2]
-        sv[i] = G[0] * e1 + de1
-        sv[i + 1] = G[1] * e2 + de2
-        sv[i + 2] = G[2] * e3 + de3
-        m11, m22, m23, m33 = model_torques(
-            Ph, qm, qdm, qdr[i] + G[0] * e1, qdr[i + 1] + G[1] * e2, qdr[i + 2] + G[2] * e3,
-            qddr[i] + G[0] * de1, qddr[i + 1] + G[1] * de2, qddr[i + 2] + G[2] * de3, fhat, i, tau,
-        )  # fmt: skip
+        m11, m22, m23, m33 = sliding_model(Ph, G, 0, qm, qdm, qr, qdr, qddr, fhat, i, tau, sv)  # lam = G[0:3]
         u1 = _twist(G, sv, state, dt, i, 0)
         u2 = _twist(G, sv, state, dt, i, 1)
         u3 = _twist(G, sv, state, dt, i, 2)
