@@ -94,9 +94,10 @@ CSS = """
 body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em; color: #222; }
 .table-wrap { max-width: 100%; overflow-x: auto; margin: 1em 0; }
 table { border-collapse: collapse; font-size: 0.85em; }
-th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; overflow-wrap: anywhere; }
+th, td { border: 1px solid #bbb; padding: 3px 6px; text-align: right; overflow-wrap: break-word; }
 th { background: #eee; } td:first-child, td:nth-child(2) { text-align: left; }
 td.dropped { color: #b00; text-align: center; }
+.short { white-space: nowrap; }
 figure { margin: 1.5em 0; } figure img { max-width: 100%; } figcaption { font-size: 0.9em; color: #444; }
 pre { background: #f6f6f6; padding: 0.5em; overflow-x: auto; font-size: 0.8em; }
 """
@@ -112,7 +113,12 @@ def _html_row(row: list[str], tag: str) -> str:
             body = prev.split(">", 1)[1]
             cells[-1] = f'<{tag} colspan="{span}" class="dropped">{body}'
             continue
-        marked = ' class="dropped"' if tag == "td" and cell.startswith(("dropped", "failed in", "missing")) else ""
+        if tag == "td" and cell.startswith(("dropped", "failed in", "missing")):
+            marked = ' class="dropped"'
+        elif len(cell) <= 16 and " " not in cell:  # a number or a word: never broken at its "-" or mid-token
+            marked = ' class="short"'
+        else:
+            marked = ""
         cells.append(f"<{tag}{marked}>{html.escape(cell)}</{tag}>")
     return "<tr>" + "".join(cells) + "</tr>"
 
