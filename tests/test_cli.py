@@ -231,3 +231,72 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
                           text=True)  # fmt: skip
     assert info.returncode == 0 and "DualarmLauncher" in info.stdout and "DualarmSweeper" in info.stdout
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # informative flags write nothing
+
+
+def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path, monkeypatch):
+    """``dualarm -m`` decides whether to announce a compile from numba's index files alone.
+
+    The index is a pickle of numba's version, then of (sha256 of the source, overloads): a
+    fake one with the right version and hash counts as cached, a wrong hash or version not.
+    """
+    import hashlib
+    import pickle
+    import subprocess
+    from importlib.metadata import version
+
+    import dualarm
+    from dualarm import cli, simulation
+
+    simulation.warm_up()
+    assert cli._cache_files_current() is simulation.kernel_cached() is True  # the real cache, as numba reads it
+    code = "import sys, dualarm.cli as c; assert c._cache_files_current(); assert 'numba' not in sys.modules"
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0  # and numba never loaded for it
+
+    package = tmp_path / "dualarm"
+    (package / "__pycache__").mkdir(parents=True)
+    source = b"def run():\n    pass\n"
+    (package / "kernel.py").write_bytes(source)
+    monkeypatch.setattr(dualarm, "__file__", str(package / "__init__.py"))
+    monkeypatch.setattr(cli, "_COMPILED", {"kernel": ("run",)})
+    index = package / "__pycache__" / f"kernel.run-1.py{sys.version_info.major}{sys.version_info.minor}.nbi"
+    for numba_version, digest, cached in [
+        (version("numba"), hashlib.sha256(source).digest(), True),
+        (version("numba"), hashlib.sha256(b"an older source").digest(), False),
+        ("0.1.0", hashlib.sha256(source).digest(), False),
+    ]:
+        index.write_bytes(pickle.dumps(numba_version) + pickle.dumps((digest, {})))
+        assert cli._cache_files_current() is cached, (numba_version, cached)
+    index.unlink()
+    assert cli._cache_files_current() is False  # no index at all
+
+
+def test_a_large_sweep_is_planned_without_numba_and_a_bad_path_in_it_leaves_no_trace(tmp_path):
+    """The engine's workers check the paths and run the jobs: the command's own process never
+    loads numba (0.9 s saved: its import and the compiled reference). A path out of reach in
+    such a sweep is still refused before any run, in one line naming the value, and the folders
+    made for the sweep are removed again."""
+    probe = (
+        "import atexit, sys; atexit.register(lambda: print('NUMBA', 'numba' in sys.modules)); "
+        "from dualarm.cli import main; sys.argv = ['dualarm', *sys.argv[1:]]; main()"
+    )
+    # 160 jobs of 5 s: enough work for the engine to start its workers (2, whatever the machine)
+    grid = [
+        "-m",
+        "controller=smc,pd",
+        "sim.seed=range(0,80)",
+        "rerun=off",
+        "timeseries=false",
+        "hydra.launcher.n_jobs=2",
+    ]
+    ok = subprocess.run([sys.executable, "-c", probe, *grid, f"out_root={tmp_path / 'ok'}"], cwd=tmp_path,
+                        capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert ok.returncode == 0, ok.stderr[-2000:]
+    assert "160 runs to do on 2 workers" in ok.stdout and "160 runs in" in ok.stdout
+    assert "NUMBA False" in ok.stdout
+    bad = subprocess.run([sys.executable, "-c", probe, *grid, "path.radius=0.5", f"out_root={tmp_path / 'bad'}"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert bad.returncode == 2
+    (line,) = [ln for ln in bad.stderr.splitlines() if ln.startswith("dualarm: error:")]
+    assert "path.radius=0.5" in line and "singularity" in line
+    assert " runs in " not in bad.stdout  # no summary: nothing ran
+    assert not (tmp_path / "bad").exists()  # the study folder and Hydra's log folder removed

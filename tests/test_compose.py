@@ -18,6 +18,7 @@ from dualarm.cli.compose import compose as compose_config
 from dualarm.cli.errors import BadInput
 from dualarm.cli.schema import to_app_config
 from dualarm.config import ConfigError
+from dualarm.io import config_hash
 from dualarm.locations import CONF_DIR
 
 OPTIONS = sorted(
@@ -60,6 +61,8 @@ VALUES = [
     ["controller=smc_sat", "controller.name=custom"],
     ["++payload.mass=3"],
     ["limits.max_runs=7", "rerun.chunk_steps=50"],
+    # plain values of plain fields (the planner's fast path): bool, str, int, float, int -> float
+    ["object.contact=false", "noise.velocity=ideal", "sim.substeps=4", "object.mu=0.8", "object.k_e=600"],
 ]
 
 
@@ -144,3 +147,50 @@ def test_too_many_runs_are_refused_before_they_are_listed(planner):
     ):
         planner.expand(["sim.seed=range(0,1000000)"], multirun=True)
     assert len(planner.expand(["sim.seed=range(0,20)", "limits.max_runs=20"], multirun=True)) == 20
+
+
+PLAIN = [
+    ["sim.seed=7"],
+    ["sim.dt=1"],  # an int for a float field: a float, as OmegaConf converts it
+    ["sim.duration=2.5", "sim.substeps=3"],
+    ["object.contact=false"],
+    ["noise.velocity=ideal"],
+    ["payload.mass=0"],  # the dataclass's own check refuses it, on both paths
+    ["sim.seed=3.5"],  # not plain for an int field: OmegaConf says why
+    ["sim.seed=abc"],
+    ["object.contact=1"],  # an int for a bool field: OmegaConf's rule, not ours
+    ["sim.seed=true"],  # a bool for an int field (a bool is an int in Python)
+    ["sim.initial_offset=[0.01,0,0]"],  # a list: OmegaConf
+    ["controller.lam=[5,5,5]"],
+]
+
+
+@pytest.mark.parametrize("overrides", PLAIN, ids=[" ".join(v) for v in PLAIN])
+def test_the_fast_merge_of_plain_values_is_omegaconfs(monkeypatch, overrides):
+    """Plain values merged without OmegaConf give the same dataclass, or the same error, as OmegaConf's merge."""
+    from dualarm.cli import compose as mod
+
+    def outcome(planner):
+        try:
+            app = planner.resolve(overrides)[0]
+            return app, config_hash(app.config)  # the hash too: 1 and 1.0 are equal, their JSON is not
+        except (BadInput, ConfigError) as exc:
+            return f"{type(exc).__name__}: {exc}"
+
+    fast = outcome(Planner())
+    monkeypatch.setattr(mod, "_plain_values", lambda current, ovs: None)  # always OmegaConf's merge
+    assert outcome(Planner()) == fast
+
+
+def test_the_fast_merge_takes_only_plain_values():
+    from dualarm.cli.compose import _plain_values
+    from dualarm.config import ObjectConfig, SimSettings
+
+    planner = Planner()
+    parse = planner.parse
+    assert _plain_values(SimSettings(), [parse("sim.seed=4")]) == SimSettings(seed=4)
+    dt = _plain_values(SimSettings(), [parse("sim.dt=1")]).dt
+    assert dt == 1.0 and type(dt) is float
+    assert _plain_values(SimSettings(), [parse("sim.seed=3.5")]) is None
+    assert _plain_values(ObjectConfig(), [parse("object.contact=1")]) is None
+    assert _plain_values(SimSettings(), [parse("sim.initial_offset=[0.01,0,0]")]) is None

@@ -30,7 +30,7 @@ from dualarm.cli.compose import Planner
 from dualarm.cli.schema import to_app_config
 from dualarm.engine import Job, LocalPool, Plan, execute, name_parts, run_configs, run_name
 from dualarm.engine.plan import MAX_NAME_BYTES
-from dualarm.locations import CLAIMS_DIR, CONF_DIR, METRICS, PARTS_DIR, RECORDING, TIMESERIES
+from dualarm.locations import CLAIMS_DIR, CONF_DIR, METRICS, RECORDING, TIMESERIES
 from dualarm.sinks import RerunConfig
 
 BIN = Path(sys.executable).parent
@@ -249,7 +249,7 @@ def test_sigkill_at_random_moments_then_rerun_gives_every_run_once(tmp_path):
     # What the killed processes left is gone once the sweep that replaced them completed.
     assert not list(study.rglob("*.tmp"))
     assert not list((study / CLAIMS_DIR).iterdir()) if (study / CLAIMS_DIR).exists() else True
-    assert not list((study / PARTS_DIR).glob("*.parquet"))
+    assert not io.part_files(study)
 
 
 def test_two_identical_sweeps_at_once_simulate_each_run_once(tmp_path):

@@ -54,7 +54,7 @@ def test_timeseries_schema_and_metadata_round_trip(tmp_path, result):
 def test_the_study_table_has_one_row_per_run_with_config_and_metrics(study):
     table = pq.read_table(study / METRICS)
     assert table.num_rows == 3
-    assert not list((study / PARTS_DIR).glob("*.parquet"))  # every part merged into the table
+    assert not io.part_files(study)  # every part merged into the table
     df = table.to_pandas().set_index("run_dir")
     sq = df.loc["sq"]
     assert (sq["path"], sq["controller"], sq["scenario"], sq["status"]) == ("square", "smc", "s", "ok")
@@ -110,7 +110,7 @@ def test_parts_are_read_before_and_after_they_are_merged(study):
     table, problems = io.read_study(study)
     assert problems == [] and table.num_rows == 4  # the table and the unmerged part, together
     assert io.consolidate(study) == 1
-    assert pq.read_table(study / METRICS).num_rows == 4 and not list((study / PARTS_DIR).glob("*.parquet"))
+    assert pq.read_table(study / METRICS).num_rows == 4 and not io.part_files(study)
 
 
 def test_a_rerun_replaces_the_old_row(study):

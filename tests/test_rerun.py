@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from dualarm import Config, ConfigError, simulate
@@ -26,10 +27,10 @@ from dualarm.engine import name_parts, run_one
 from dualarm.engine import run_name as _run_name
 from dualarm.io import read_timeseries
 from dualarm.sinks import RerunConfig, make_sink
-from dualarm.sinks.rerun import FORCE_SCALE, RRD_NAME
+from dualarm.sinks.rerun import FORCE_SCALE, PLOTS, RRD_NAME
 
 SHORT = dict(duration=1.0)  # 1001 control steps: every feature, a fraction of the default run's cost
-TIME_SERIES = {"/plots/joints", "/plots/control", "/plots/grasp"}
+TIME_SERIES = {f"/{entity}" for entity, *_ in PLOTS}
 SCENE = {"/world/arms", "/world/object", "/world/forces", "/world/path/followed"}
 STATIC = {"/world/path/desired", "/world"}
 
@@ -114,7 +115,7 @@ def test_saved_recording_has_the_documented_entities_and_timelines(saved):
                 assert set(chunk.timeline_names) == {"sim_time", "step"}, entity
     assert _name(chunks["/__properties"]) == "square/smc/payload_step/seed=0"
     # Streamed in batches while the run went (1001 rows / 300), not as one block at the end.
-    assert sum(not c.is_static for c in chunks["/plots/joints"]) >= 3
+    assert sum(not c.is_static for c in chunks["/plots/errors"]) >= 3
     assert (
         subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)], capture_output=True).returncode
         == 0
@@ -125,23 +126,51 @@ def test_saved_joint_series_equal_the_parquet_columns(saved):
     run_dir, cfg = saved
     df, _ = read_timeseries(run_dir / "timeseries.parquet")
     chunks = _chunks(run_dir / RRD_NAME)
-    step, t_ns, values = _series(chunks["/plots/joints"])
+    step, t_ns, _ = _series(chunks["/plots/errors"])
     np.testing.assert_array_equal(step, np.arange(len(df)))  # every control step, once
     # sim_time is the Parquet's t in whole nanoseconds (t = k dt is not exact in binary).
     np.testing.assert_array_equal(t_ns, np.rint(df["t"].to_numpy() * 1e9).astype(np.int64))
-    joints = _named(chunks["/plots/joints"], values)
-    # Values are copied, not computed: exact. Every joint, its reference and its error.
-    for name in [f"{p}{i}{j}{s}" for i in (1, 2) for j in (1, 2, 3) for p, s in (("q", ""), ("q", "_ref"), ("e", ""))]:
+
+    def entity(path: str) -> dict[str, np.ndarray]:
+        return _named(chunks[path], _series(chunks[path])[2])
+
+    joints = entity("/plots/joints/arm1") | entity("/plots/joints/arm2")
+    # Values are copied, not computed: exact. Every joint and its reference.
+    for name in [f"q{i}{j}{s}" for i in (1, 2) for j in (1, 2, 3) for s in ("", "_ref")]:
         np.testing.assert_array_equal(joints[name], df[name].to_numpy(), err_msg=name)
-    control = _named(chunks["/plots/control"], _series(chunks["/plots/control"])[2])
-    np.testing.assert_array_equal(control["tau13"], df["tau13"].to_numpy())
-    np.testing.assert_array_equal(control["s21"], df["s21"].to_numpy())
-    grasp = _named(chunks["/plots/grasp"], _series(chunks["/plots/grasp"])[2])
-    np.testing.assert_array_equal(grasp["f2_n"], df["f2_n"].to_numpy())
-    assert np.all(grasp["F_d"] == cfg.object.squeeze_force)  # the 5 N target line
+    errors = entity("/plots/errors")
+    for name in [f"e{i}{j}" for i in (1, 2) for j in (1, 2, 3)]:  # in mrad: one product by 1e3, within 1 ulp
+        np.testing.assert_allclose(errors[name], 1e3 * df[name].to_numpy(), rtol=1e-15, atol=0, err_msg=name)
+    np.testing.assert_array_equal(entity("/plots/torques")["tau13"], df["tau13"].to_numpy())
+    np.testing.assert_array_equal(entity("/plots/sliding")["s21"], df["s21"].to_numpy())
+    normal = entity("/plots/forces/normal")
+    np.testing.assert_array_equal(normal["f2_n"], df["f2_n"].to_numpy())
+    assert np.all(normal["F_d"] == cfg.object.squeeze_force)  # the 5 N target line
+    np.testing.assert_array_equal(entity("/plots/forces/tangential")["f1_tz"], df["f1_tz"].to_numpy())
     # Object error in mm; 1e-9 mm is far above the round-off of a 1e3 * difference of ~0.3 m values.
-    np.testing.assert_allclose(grasp["obj_err_z"], 1e3 * (df["obj_z"] - df["obj_z_ref"]), rtol=0, atol=1e-9)
-    assert np.nanmax(grasp["mu1"]) == pytest.approx(df["mu1"].max())
+    obj = entity("/plots/object_error")
+    np.testing.assert_allclose(obj["obj_err_z"], 1e3 * (df["obj_z"] - df["obj_z_ref"]), rtol=0, atol=1e-9)
+    assert np.nanmax(entity("/plots/mu")["mu1"]) == pytest.approx(df["mu1"].max())
+
+
+def _plots(container) -> list:
+    """The time-series views of a blueprint container, depth first."""
+    out = []
+    for item in getattr(container, "contents", []):
+        out += [item] if isinstance(item, rrb.TimeSeriesView) else _plots(item)
+    return out
+
+
+def test_each_view_shows_its_whole_entity_so_its_legend_lists_only_what_it_draws():
+    """Every time-series view has one entity of its own as its origin, and hides none of its series."""
+    from dualarm.sinks.rerun import PLOT_SERIES, blueprint
+
+    shown = _plots(blueprint().root_container)
+    origins = {v.origin for v in shown}
+    assert origins == {entity for entity, *_ in PLOTS}  # every entity in a view, no view without one
+    assert all(not v.visualizer_overrides for v in shown)  # no visible_series mask: the legend is all its series
+    assert len(PLOT_SERIES) == len(set(PLOT_SERIES)) == sum(len(names) for _, names, _, _ in PLOTS)
+    assert all(len(names) == len(colors) for _, names, colors, _ in PLOTS)
 
 
 def test_saved_scene_is_the_arm_geometry(saved):
@@ -168,8 +197,12 @@ def test_saved_scene_is_the_arm_geometry(saved):
         np.testing.assert_allclose(np.linalg.norm(pts[:, a, 3] - pts[:, a, 2], axis=1), arm.l3, atol=atol)
         ee = df[[f"ee{a + 1}_{c}" for c in "xyz"]].to_numpy()[np.sort(step)]
         np.testing.assert_allclose(pts[:, a, 3], ee, atol=atol)
-    # The force arrows start at the end-effectors and carry the contact forces on the object.
+    # The force arrows end at the end-effectors (pushing on the faces from outside) and carry the
+    # contact forces on the object.
     _, _, vec = _series(chunks["/world/forces"], "Arrows3D:vectors")
+    _, _, origin = _series(chunks["/world/forces"], "Arrows3D:origins")
+    heads = (origin + vec).reshape(-1, 2, 3)
+    np.testing.assert_allclose(heads, pts[:, :, 3], atol=2 * atol)  # the sum of two float32 values
     vec = vec.reshape(-1, 2, 3) / FORCE_SCALE
     rows = df.iloc[np.sort(step)]
     # float32 storage of vectors scaled to ~0.05 m: 4e-9 m, i.e. 4e-7 N after unscaling; 1e-5 N.
@@ -207,6 +240,21 @@ def _blueprint_content(path: Path) -> dict[str, dict]:
     return out
 
 
+def test_each_plot_starts_before_its_data_so_that_its_legend_covers_none():
+    """The legend sits top left in an empty strip: the x axis starts LEGEND_LEAD of the span early."""
+    from dualarm.sinks.rerun import LEGEND_LEAD, ZOOM, blueprint
+
+    for duration in (2.0, 5.0):
+        for view in _plots(blueprint(duration).root_container):
+            (axis,) = view.properties["TimeAxis"].view_range.as_arrow_array().to_pylist()
+            zoomed = "VisibleTimeRanges" in view.properties
+            span = ZOOM[1] - ZOOM[0] if zoomed else duration
+            first = ZOOM[0] if zoomed else 0.0  # where the view's data starts [s]
+            assert axis["start"] == round(1e9 * (first - LEGEND_LEAD * span)), view.name
+            assert axis["end"] == (round(1e9 * ZOOM[1]) if zoomed else None)  # the zoom's end, or the data's
+            assert view.properties["PlotLegend"].corner.as_arrow_array().to_pylist() == [1]  # Corner2D.LeftTop
+
+
 def test_cached_blueprint_writes_the_same_layout(tmp_path):
     """The blueprint replayed from its cached Arrow batches equals the one rerun builds itself."""
     import rerun as rr
@@ -233,7 +281,7 @@ def test_failed_run_is_recorded_up_to_the_drop(tmp_path):
     sink.close(result)
     assert result.status == "failed"  # MODEL §6: the paper's noise drops the object within tens of ms
     chunks = _chunks(sink.path)
-    step, _, _ = _series(chunks["/plots/joints"])
+    step, _, _ = _series(chunks["/plots/errors"])
     np.testing.assert_array_equal(step, np.arange(len(result.t)))
     (event,) = [c for c in chunks["/events"] if not c.is_static]
     (text,) = event.to_record_batch().column("TextLog:text").to_pylist()
@@ -317,7 +365,7 @@ def test_live_stream_reaches_a_grpc_server_while_the_run_goes(tmp_path):
                     chunks = _chunks(received)
                 except Exception:  # the file is being written; read it again
                     chunks = {}
-                got = len(_series(chunks["/plots/joints"])[0]) if "/plots/joints" in chunks else 0
+                got = len(_series(chunks["/plots/joints/arm1"])[0]) if "/plots/joints/arm1" in chunks else 0
                 if got:
                     seen_during_run.append(got)
                     return
@@ -335,11 +383,11 @@ def test_live_stream_reaches_a_grpc_server_while_the_run_goes(tmp_path):
                 assert time.monotonic() < deadline, "the server's file never became readable"
                 time.sleep(0.1)
                 continue
-            step, _, values = _series(chunks["/plots/joints"]) if "/plots/joints" in chunks else ([],) * 3
+            step, _, values = _series(chunks["/plots/joints/arm1"]) if "/plots/joints/arm1" in chunks else ([],) * 3
             if len(step) == len(result.t) or time.monotonic() > deadline:
                 break
             time.sleep(0.1)
-        q11 = _named(chunks["/plots/joints"], values)["q11"]
+        q11 = _named(chunks["/plots/joints/arm1"], values)["q11"]
         np.testing.assert_array_equal(q11, result["q11"])  # everything arrived, unchanged
         (rec,) = recordings
         assert rec.recording_id == "live-run"
@@ -375,7 +423,7 @@ def test_spawn_without_display_saves_instead(tmp_path, caplog, monkeypatch):
         sink.close(simulate(cfg, on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps))
     assert len([r for r in caplog.records if r.levelno >= logging.WARNING]) == 1
     assert sink.path == tmp_path / RRD_NAME
-    assert "/plots/joints" in _chunks(sink.path)
+    assert "/plots/joints/arm1" in _chunks(sink.path)
 
 
 def test_serve_binds_loopback_only(tmp_path):
@@ -420,7 +468,7 @@ def test_parallel_spawned_runs_write_distinct_valid_recordings(tmp_path):
         assert rec.recording_id == meta["run_id"]
         ids.add(rec.recording_id)
         chunks = _chunks(rrd)
-        joints = _named(chunks["/plots/joints"], _series(chunks["/plots/joints"])[2])
+        joints = _named(chunks["/plots/joints/arm2"], _series(chunks["/plots/joints/arm2"])[2])
         # Each file holds its own run (the seeds give different encoder noise, hence q).
         np.testing.assert_array_equal(joints["q23"], df["q23"].to_numpy())
         assert _name(chunks["/__properties"]).endswith(f"noise=encoder/seed={meta['config']['sim']['seed']}")
@@ -428,13 +476,16 @@ def test_parallel_spawned_runs_write_distinct_valid_recordings(tmp_path):
 
 
 def test_the_dashboard_opens_on_the_errors_and_on_the_switching():
-    """The default blueprint: joint errors are the first tab (sub-mrad errors vanish on the angles'
-    scale), and the torque tab that opens is the 40 ms window where a sign SMC's switching shows."""
+    """The default blueprint: joint errors in mrad are the first tab (sub-mrad errors vanish on the
+    angles' scale), the torque tab that opens is the 40 ms window where a sign SMC's switching
+    shows, and the scene's title states the force arrows' scale."""
     from dualarm.sinks.rerun import ZOOM, blueprint
 
-    right = blueprint().root_container.contents[1]
-    joints, _, torques = right.contents
-    assert joints.contents[0].name == "Joint errors [rad]"
+    left, right = blueprint().root_container.contents
+    scene = left.contents[0]
+    assert isinstance(scene, rrb.Spatial3DView) and f"{100 * FORCE_SCALE:g} cm per N" in scene.name
+    tracking, torques = right.contents
+    assert tracking.contents[0].name == "Joint errors [mrad]" and tracking.contents[0].origin == "plots/errors"
     assert torques.active_tab == 1
     zoom = torques.contents[1]
     assert "VisibleTimeRanges" in zoom.properties and ZOOM == (2.0, 2.04)

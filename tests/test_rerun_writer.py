@@ -68,7 +68,10 @@ def test_process_and_inline_writers_write_the_same_recording(tmp_path):
         _verify(files[kind])
     process, inline = (_content(f) for f in files.values())
     assert set(process) == set(inline)
-    assert process["/plots/joints"]["step"] == [-1, *range(601)]  # the static styling, then every control step once
+    assert process["/plots/joints/arm1"]["step"] == [
+        -1,
+        *range(601),
+    ]  # the static styling, then every control step once
     for entity in inline:
         assert process[entity] == inline[entity], entity
     (p,), (i,) = (RrdReader(f).recordings() for f in files.values())
@@ -155,7 +158,7 @@ def test_the_recording_keeps_what_was_streamed_when_the_runs_process_dies(tmp_pa
     # Closed, not just cut off: the footer is written when a recording is closed. (A
     # binding "for unit-tests to verify that data has been fully flushed to disk".)
     assert rerun_bindings.check_for_rrd_footer(str(rrd))
-    steps = [s for s in _content(rrd)["/plots/joints"]["step"] if s >= 0]  # without the static styling row
+    steps = [s for s in _content(rrd)["/plots/joints/arm1"]["step"] if s >= 0]  # without the static styling row
     assert streamed == 600
     np.testing.assert_array_equal(steps, np.arange(streamed))  # every row it was handed, none lost
 
@@ -179,11 +182,11 @@ def test_an_unchunked_run_is_sent_whole_at_its_end(tmp_path):
     result = simulate(cfg)  # no on_chunk
     sink.close(result)
     assert sink.warning is None and sink.path == tmp_path / RRD_NAME
-    joints = _content(sink.path)["/plots/joints"]
+    joints = _content(sink.path)["/plots/joints/arm1"]
     steps = [s for s in joints["step"] if s >= 0]
     np.testing.assert_array_equal(steps, np.arange(len(result.t)))
     q13 = [row["Scalars:scalars"][4] for s, row in zip(joints["step"], joints["values"], strict=True) if s >= 0]
-    np.testing.assert_array_equal(q13, result["q13"])  # series 4 of plots/joints: q11, q11_ref, q12, q12_ref, q13
+    np.testing.assert_array_equal(q13, result["q13"])  # series 4 of plots/joints/arm1: q11, q11_ref, q12, q12_ref, q13
 
 
 def test_serve_from_the_command_names_the_helpers_server(tmp_path):

@@ -20,6 +20,7 @@ from dualarm.config import (
     Config,
     ConfigError,
     DisturbanceConfig,
+    KinematicsError,
     NoiseConfig,
     ObjectConfig,
     PathConfig,
@@ -31,13 +32,11 @@ from dualarm.controllers import ControllerConfig
 
 if TYPE_CHECKING:
     from dualarm.cli.compose import compose
-    from dualarm.model.arm import KinematicsError
     from dualarm.simulation import COLUMNS, SimResult, simulate
 
 # Imported on first use (PEP 562), so that a process that needs only the configuration or
 # the sinks (the Rerun writer process) does not load numba and the compiled kernel.
 _LAZY = {
-    "KinematicsError": "dualarm.model.arm",
     "COLUMNS": "dualarm.simulation",
     "SimResult": "dualarm.simulation",
     "simulate": "dualarm.simulation",

@@ -1,6 +1,6 @@
 """``python -m dualarm``: the same Hydra app as the ``dualarm`` command."""
 
-from dualarm.cli import main
+from dualarm.cli import console_main
 
 if __name__ == "__main__":
-    main()
+    console_main()

@@ -45,6 +45,20 @@ class ConfigError(ValueError):
         super().__init__(f"{key}: {problem}")
 
 
+class KinematicsError(ValueError):
+    """A target point is out of reach, or too close to a singular configuration.
+
+    ``index`` is the position, in the batch of targets, of the first bad one (``()``
+    for a single target, ``None`` when not known). Defined here, beside
+    :class:`ConfigError`, so that the command line can catch it without loading numba
+    (``dualarm.model.arm`` re-exports it).
+    """
+
+    def __init__(self, message: str, index: tuple[int, ...] | None = None) -> None:
+        super().__init__(message)
+        self.index = index
+
+
 @functools.lru_cache(maxsize=4096)
 def _group_dict(group: Any) -> dict[str, Any]:
     """One group's fields as plain values (tuples as lists); cached per (frozen, hashable) group."""
@@ -413,3 +427,19 @@ class Config:
             "object": self.object.name,
             "seed": str(self.sim.seed),
         }
+
+
+def n_steps(cfg: Config) -> int:
+    """Control instants of a run: ``round(duration / dt) + 1`` (t = 0 included)."""
+    return int(round(cfg.sim.duration / cfg.sim.dt)) + 1
+
+
+def reference_key(cfg: Config) -> tuple:
+    """What a run's reference (:func:`dualarm.simulation.reference`) depends on.
+
+    Runs with equal keys share one reference: the path, the arms, the object and the
+    (estimated) payload, the time grid and gravity; not the controller, the noise, the
+    disturbance or the seed.
+    """
+    s = cfg.sim
+    return (cfg.path, cfg.arm, cfg.object, cfg.payload, cfg.uncertainty.payload_scale, s.duration, s.dt, s.gravity)

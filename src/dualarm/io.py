@@ -12,9 +12,10 @@ The results of a study folder (``<out_root>/<study>/``, names in :mod:`dualarm.l
 - ``<run>/timeseries.parquet``: one row per control step (the column scheme of
   :mod:`dualarm.simulation`), reached from the table by ``run_dir`` (the folder, relative
   to the study) or ``run_id``.
-- ``.parts/*.parquet``: rows of runs that are complete but not yet merged into the table
-  (a sweep in progress, or one that was killed). :func:`consolidate` merges them, under
-  the study's lock; :func:`read_study` reads the table and the parts together.
+- ``.parts/*.arrow``: rows of runs that are complete but not yet merged into the table
+  (a sweep in progress, or one that was killed), as Arrow IPC files (see
+  :data:`PART_SUFFIX`). :func:`consolidate` merges them, under the study's lock;
+  :func:`read_study` reads the table and the parts together.
 
 Every file carries, in its Arrow schema metadata, ``dualarm.version`` and, for a time
 series, ``dualarm.config`` (the resolved configuration as JSON) and ``dualarm.run_id``.
@@ -41,6 +42,7 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.ipc
 import pyarrow.parquet as pq
 
 from dualarm.config import Config
@@ -291,6 +293,7 @@ def metrics_row(
     timeseries: bool = False,
     recording: bool = False,
     extra: Mapping[str, Any] | None = None,
+    cfg_hash: str | None = None,
 ) -> dict[str, Any]:
     """One row of the metrics table for a :class:`~dualarm.simulation.SimResult`.
 
@@ -307,13 +310,15 @@ def metrics_row(
         Whether the run's time series and Rerun recording were written.
     extra : mapping, optional
         More columns (``command``, ``overrides`` ...).
+    cfg_hash : str, optional
+        :func:`config_hash` of the run's config, when the caller has it (a job's run id).
     """
     cfg = result.config
     d = cfg.to_dict()
     row: dict[str, Any] = {"run_id": run_id, "run_dir": run_dir, "study": study, "scenario": scenario}
     row.update(cfg.choices)
     row["seed"] = int(cfg.sim.seed)
-    row["config_hash"] = config_hash(cfg)
+    row["config_hash"] = cfg_hash or config_hash(cfg)
     row.update(result.metrics)
     row["wall_time"] = float(result.wall_time)
     row["rows"] = int(len(result.data))
@@ -333,14 +338,38 @@ def rows_table(rows: Sequence[Mapping[str, Any]]) -> pa.Table:
     return pa.table({n: pa.array([r.get(n) for r in rows]) for n in names})
 
 
+#: File suffix of a part of a study's table: an Arrow IPC file. Parts are the engine's own
+#: (hidden, merged into ``metrics.parquet`` at the end of every sweep); IPC reads a part of
+#: ~150 columns and a dozen rows in 0.3 ms against 6-7 ms for Parquet, which made merging
+#: the ~80 parts of a 1,008-run grid cost 0.35 s. Parts written as Parquet (earlier
+#: versions) are still read.
+PART_SUFFIX = ".arrow"
+
+
 def write_part(study_dir: str | Path, rows: Sequence[Mapping[str, Any]]) -> Path | None:
     """Write rows of complete runs as a new part of the study's table (atomically)."""
     if not rows:
         return None
-    name = f"{HOST}-{os.getpid()}-{time.time_ns()}-{secrets.token_hex(2)}.parquet"
+    name = f"{HOST}-{os.getpid()}-{time.time_ns()}-{secrets.token_hex(2)}{PART_SUFFIX}"
     path = Path(study_dir) / PARTS_DIR / name
-    write_table_atomic(rows_table(rows), path)
+    table = rows_table(rows)
+    with atomic_file(path) as tmp, pa.OSFile(str(tmp), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+        writer.write_table(table)
     return path
+
+
+def read_table_file(path: str | Path, columns: Sequence[str] | None = None) -> pa.Table:
+    """A table file of a study (``metrics.parquet``, or a part: Arrow IPC or Parquet).
+
+    Columns asked for that the file does not have are left out.
+    """
+    if Path(path).suffix != PART_SUFFIX:
+        return read_parquet(path, columns)
+    with pa.OSFile(str(path), "rb") as source:
+        table = pa.ipc.open_file(source).read_all()
+    if columns is not None:
+        table = table.select([c for c in columns if c in table.column_names])
+    return table
 
 
 def _concat(tables: Sequence[pa.Table]) -> pa.Table:
@@ -372,12 +401,17 @@ def _latest(table: pa.Table) -> pa.Table:
         if dirs[i]:
             seen_dir.add(dirs[i])
         keep.append(i)
+    if len(keep) == table.num_rows:  # no run twice (the usual case): ``take`` on ~100 chunked columns costs 0.2 s
+        return table
     return table.take(sorted(keep))
 
 
-def _parts(study_dir: Path) -> list[Path]:
-    folder = study_dir / PARTS_DIR
-    return sorted(p for p in folder.glob("*.parquet") if not p.name.startswith(".")) if folder.is_dir() else []
+def part_files(study_dir: str | Path) -> list[Path]:
+    """The parts of a study's table that are not merged yet (in name order)."""
+    folder = Path(study_dir) / PARTS_DIR
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.iterdir() if p.suffix in (PART_SUFFIX, ".parquet") and not p.name.startswith("."))
 
 
 def read_study(study_dir: str | Path) -> tuple[pa.Table, list[str]]:
@@ -392,11 +426,11 @@ def read_study(study_dir: str | Path) -> tuple[pa.Table, list[str]]:
     """
     study_dir = Path(study_dir)
     tables, problems = [], []
-    for path in [study_dir / METRICS, *_parts(study_dir)]:
+    for path in [study_dir / METRICS, *part_files(study_dir)]:
         if not path.is_file():
             continue
         try:
-            t = read_parquet(path)
+            t = read_table_file(path)
         except Exception as exc:  # truncated or foreign
             problems.append(f"skipped {path}: unreadable ({str(exc).splitlines()[0]})")
             continue
@@ -434,10 +468,10 @@ def consolidate(study_dir: str | Path) -> int:
     reported by :func:`read_study`); nothing is merged when the table itself is unreadable.
     """
     study_dir = Path(study_dir)
-    if not _parts(study_dir):
+    if not part_files(study_dir):
         return 0
     with study_lock(study_dir):
-        parts = _parts(study_dir)
+        parts = part_files(study_dir)
         tables, used = [], []
         main = study_dir / METRICS
         if main.is_file():
@@ -447,7 +481,7 @@ def consolidate(study_dir: str | Path) -> int:
                 return 0  # never replace a table we cannot read; read_study reports it
         for path in parts:
             try:
-                tables.append(read_parquet(path))
+                tables.append(read_table_file(path))
                 used.append(path)
             except Exception:
                 continue

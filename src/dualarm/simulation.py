@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from dualarm import kernel
-from dualarm.config import Config
+from dualarm.config import Config, n_steps, reference_key  # noqa: F401  (re-exported)
 from dualarm.model import arm as armmod
 from dualarm.model.arm import KinematicsError
 from dualarm.paths import sample
@@ -205,11 +205,6 @@ def check_reachable(cfg: Config) -> None:
         reference(cfg, np.array([(n - 1) * cfg.sim.dt]))
 
 
-def n_steps(cfg: Config) -> int:
-    """Control instants of a run: ``round(duration / dt) + 1`` (t = 0 included)."""
-    return int(round(cfg.sim.duration / cfg.sim.dt)) + 1
-
-
 def _pack(cfg: Config) -> dict[str, Any]:
     """Kernel parameter vectors from the config: the plant, the sensor and the controller's unit."""
     from dualarm import controllers
@@ -322,16 +317,6 @@ _FAILURES = {
     kernel.SLIPPED_1: ("slipped", "object slipped: the slip at contact 1 passed object.slip_limit (the grasp is lost)"),
     kernel.SLIPPED_2: ("slipped", "object slipped: the slip at contact 2 passed object.slip_limit (the grasp is lost)"),
 }
-
-
-def reference_key(cfg: Config) -> tuple:
-    """What :func:`reference` depends on: runs with equal keys share one reference.
-
-    The path, the arms, the object and the (estimated) payload, the time grid and
-    gravity; not the controller, the noise, the disturbance or the seed.
-    """
-    s = cfg.sim
-    return (cfg.path, cfg.arm, cfg.object, cfg.payload, cfg.uncertainty.payload_scale, s.duration, s.dt, s.gravity)
 
 
 @dataclass

@@ -64,8 +64,15 @@ def check_writable(folders: Sequence[Path]) -> None:
                     pass
 
 
-def prepare_kernel(say=print) -> None:
-    """Load the compiled kernel; compile it first (saying so) if no cache of it exists."""
+def prepare_kernel(say=print, workers: bool = False) -> None:
+    """Load the compiled kernel; compile it first (saying so) if no cache of it exists.
+
+    With ``workers`` (the engine's workers will run every job, and they load the kernel
+    themselves), this process only looks for numba's cache files, without importing
+    numba (0.2 s), and compiles only when they are missing or older than the source.
+    """
+    if workers and _cache_files_current():
+        return
     from dualarm import simulation
 
     if not simulation.kernel_cached():
@@ -73,6 +80,55 @@ def prepare_kernel(say=print) -> None:
         t0 = time.perf_counter()
         simulation.warm_up()
         say(f"dualarm: kernel compiled in {time.perf_counter() - t0:.0f} s (cached for later runs)")
+
+
+#: The modules whose compiled functions a run calls, and those functions (see
+#: :func:`dualarm.simulation.kernel_cached`, which asks numba itself).
+_COMPILED = {"kernel": ("run", "reference_joints"), "paths": ("_sample", "_geometry"), "metrics": ("_accumulate",)}
+
+
+def _cache_files_current() -> bool:
+    """Whether numba's cache holds every compiled function for the current source, without importing numba.
+
+    Numba keeps ``__pycache__/<module>.<function>-<line>.py<ver>.nbi`` beside a writable
+    source: a pickle of numba's version, then of ``(sha256 of the source, overloads)``. The
+    version and the hash are read here (the overloads, whose unpickling needs numba, are
+    not). False whenever in doubt, and the caller then asks numba itself.
+    """
+    import hashlib
+    from importlib.metadata import version
+
+    import dualarm
+
+    package = Path(dualarm.__file__).parent
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    try:
+        numba_version = version("numba")
+        for module, functions in _COMPILED.items():
+            digest = hashlib.sha256((package / f"{module}.py").read_bytes()).digest()
+            for fn in functions:
+                index = (package / "__pycache__").glob(f"{module}.{fn}-*.{tag}.nbi")
+                if not any(_index_stamp(p) == (numba_version, digest) for p in index):
+                    return False
+    except Exception:
+        return False
+    return True
+
+
+def _index_stamp(path: Path) -> tuple[str, bytes] | None:
+    """(numba version, source hash) of one numba cache index file, or None."""
+    import pickle
+    import pickletools
+
+    with open(path, "rb") as fh:
+        head = pickle.load(fh)  # numba's version: a plain string
+        data = fh.read()
+    if not isinstance(head, str):
+        return None
+    for _, arg, _ in pickletools.genops(data):  # the first bytes of (stamp, overloads)
+        if isinstance(arg, bytes):
+            return head, arg
+    return None
 
 
 def _uses_writer(overrides: Sequence[str]) -> bool:
@@ -148,7 +204,7 @@ def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], w
     runs a sweep of less than :data:`~dualarm.engine.execution.IN_PROCESS_SECONDS` of work
     in its own process); only for the engine's own local workers.
     """
-    from dualarm.cli.compose import override_key
+    from dualarm.cli.overrides import override_key
     from dualarm.config import SimSettings
     from dualarm.engine.execution import IN_PROCESS_SECONDS, prestart
     from dualarm.engine.plan import SECONDS_PER_RUN, SECONDS_PER_STEP
@@ -163,6 +219,27 @@ def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], w
         return  # a sweep over the run length: the planner will say what it is
     if workers > 1 and n_jobs * (SECONDS_PER_RUN + steps * SECONDS_PER_STEP) >= IN_PROCESS_SECONDS:
         prestart(workers)
+
+
+def _early_prestart(overrides: Sequence[str]) -> None:
+    """Count a sweep's jobs from its overrides alone, and start the workers now if it is large.
+
+    Before Hydra and the planner are loaded, so that the workers load the kernel while this
+    process plans (the planner starts them later anyway, when this count cannot be made).
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from dualarm.cli.overrides import split_hydra
+
+    hydra_ovs, task = split_hydra(overrides)
+    try:
+        n = 1
+        for o in OverridesParser.create().parse_overrides(list(task)):
+            if o.is_sweep_override():
+                n *= sum(1 for _ in o.sweep_string_iterator())
+    except Exception:  # e.g. a glob over a group's options: the planner counts it
+        return
+    maybe_prestart(n, task, hydra_ovs)
 
 
 def recordings_rule(plan, overrides: Sequence[str], prog: str = "dualarm"):
@@ -187,7 +264,7 @@ def recordings_rule(plan, overrides: Sequence[str], prog: str = "dualarm"):
         flush=True,
     )
     jobs = [replace(j, rerun=replace(j.rerun, mode="off")) if j.rerun.mode == "save" else j for j in plan.jobs]
-    return Plan(jobs, notes=[*plan.notes, "rerun=off"])
+    return Plan(jobs, notes=[*plan.notes, "rerun=off"], pending=plan.pending)
 
 
 def check_serve(plan) -> None:
@@ -217,7 +294,12 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
     jobs = pl.expand(task, multirun)
     if multirun:
         maybe_prestart(len(jobs), task, hydra_ovs, workers)
-    plan = recordings_rule(pl.plan(jobs, hydra_ovs), task, prog)
+    from dualarm.engine.execution import check_paths, prestarted
+
+    # A large sweep's paths are checked on the engine's (prestarted) workers while Hydra sets
+    # up: the sweeper confirms the plan (:meth:`Plan.confirm`) before the first run.
+    plan = pl.plan(jobs, hydra_ovs, reach=check_paths if multirun else None, defer=multirun and prestarted())
+    plan = recordings_rule(plan, task, prog)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
     check_writable(plan.study_dirs)
     check_serve(plan)
@@ -232,7 +314,10 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     from dualarm.engine import Ledger, exit_code, finish_study, summary
 
     study_dir = plan.study_dirs[0]
-    ledger = Ledger.create(total=len(plan), root=study_dir / LOGS_DIR)
+    logs = study_dir / LOGS_DIR
+    missing = [d for d in (*reversed(logs.parents), logs) if not d.exists()]
+    before = set(logs.iterdir()) if logs.is_dir() else set()
+    ledger = Ledger.create(total=len(plan), root=logs)
     write_names(ledger, plan)
     launcher = _launcher(hydra_ovs)
     if launcher != "dualarm" and "rerun=off" in plan.notes:  # the jobs of other launchers compose their own
@@ -242,22 +327,49 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
         if launcher == "basic":
             _prestart_writer([[f"rerun.mode={j.rerun.mode}"] for j in plan.jobs])
     t0 = time.perf_counter()
-    interrupted = False
+    interrupted = bad = False
     try:
+        if launcher != "dualarm":
+            plan.confirm()  # the sweeper and the engine confirm a plan for dualarm's launcher
         launch(argv)
     except KeyboardInterrupt:
         interrupted = True
+    except (BadInput, ConfigError):
+        bad = True
+        raise
+    except SystemExit as exc:  # bad input found inside Hydra (the plan's checks): said there, nothing ran
+        bad = exc.code == EXIT_BAD_INPUT
+        raise
     finally:
         outcomes = ledger.outcomes()
         ledger.remove()
         for d in plan.study_dirs:
             finish_study(d)
-        print(summary(outcomes, time.perf_counter() - t0, len(plan)), flush=True)
-        print(f"results: {study_dir}", flush=True)
+        if bad:  # nothing ran: leave no trace (Hydra's log folder of this sweep, the folders made for it)
+            _remove_new(logs, before, missing)
+        else:
+            print(summary(outcomes, time.perf_counter() - t0, len(plan)), flush=True)
+            print(f"results: {study_dir}", flush=True)
     if interrupted:
         print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
         return 130
     return exit_code(outcomes, len(plan))
+
+
+def _remove_new(folder: Path, before: set[Path], made: Sequence[Path]) -> None:
+    """Remove what appeared in ``folder`` since ``before``, then the folders of ``made`` left empty."""
+    import shutil
+
+    for path in set(folder.iterdir()) - before if folder.is_dir() else ():
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    for path in reversed(made):
+        try:
+            path.rmdir()
+        except OSError:
+            break
 
 
 def _hide_schema_groups() -> None:
@@ -283,6 +395,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = get_args_parser().parse_args(argv)
     informative = args.help or args.hydra_help or args.info or args.shell_completion
     custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
+    if args.multirun and not (informative or custom or args.cfg):
+        _early_prestart(args.overrides)
     from dualarm.cli.app import last_outcome, launch
 
     if informative or custom or args.cfg:
@@ -307,7 +421,9 @@ def main(argv: Sequence[str] | None = None) -> None:
 
         drop_prestarted()
         fail(str(exc))
-    prepare_kernel()
+    from dualarm.engine.execution import prestarted
+
+    prepare_kernel(workers=args.multirun and prestarted())
     if not args.multirun:
         launch(argv)
         _hold_servers()
@@ -319,9 +435,49 @@ def main(argv: Sequence[str] | None = None) -> None:
         from dualarm.engine import exit_code
 
         raise SystemExit(exit_code([outcome] if outcome else [], 1))
-    code = _run_hydra_sweep(argv, plan, hydra_ovs, "dualarm")
+    try:
+        code = _run_hydra_sweep(argv, plan, hydra_ovs, "dualarm")
+    except (BadInput, ConfigError) as exc:
+        from dualarm.engine import drop_prestarted
+
+        drop_prestarted()
+        fail(str(exc))
     _hold_servers()
+    global _quick_exit
+    _quick_exit = _launcher(hydra_ovs) == "dualarm" and not any(j.rerun.mode == "serve" for j in plan.jobs)
     raise SystemExit(code)
+
+
+#: Set by :func:`main` after a sweep that left nothing running in this process (the
+#: engine's workers are gone, no Rerun server): :func:`console_main` may then skip the
+#: interpreter's teardown.
+_quick_exit = False
+
+
+def console_main() -> None:
+    """The ``dualarm`` command: :func:`main`; after a sweep, the process ends without its teardown.
+
+    Tearing down an interpreter that planned a 1,008-run sweep (Hydra's configs, the
+    plan, the outcomes) took 0.5 s, after the summary was printed. Once a sweep through
+    the engine is over, every file is written and closed and the workers have exited, so
+    the command flushes its output and logging and ends with :func:`os._exit`. Any other
+    command (one run, ``--help``, another launcher) exits normally.
+    """
+    try:
+        main()
+        code: Any = 0
+    except SystemExit as exc:
+        if not _quick_exit:
+            raise
+        code = exc.code
+    if not _quick_exit:
+        return
+    import logging
+
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code if isinstance(code, int) else (0 if code is None else 1))
 
 
 def study_main(argv: Sequence[str] | None = None) -> None:

@@ -23,11 +23,10 @@ from omegaconf import DictConfig
 from dualarm.cli.compose import cached_plan, make_job
 from dualarm.cli.errors import describe, fail
 from dualarm.cli.schema import to_app_config
-from dualarm.config import ConfigError
+from dualarm.config import ConfigError, KinematicsError
 from dualarm.engine.ledger import Ledger
 from dualarm.engine.progress import Outcome
 from dualarm.locations import CONF_DIR, CONFIG_NAME
-from dualarm.model.arm import KinematicsError
 
 #: The outcome of the single run this process made (read by :func:`dualarm.cli.main`).
 last_outcome: list[Outcome] = []

@@ -23,8 +23,10 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import shlex
-from collections.abc import Sequence
+import typing
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,28 +36,11 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from dualarm.cli.errors import BadInput, describe, unknown_key
+from dualarm.cli.overrides import is_hydra, override_key, split_hydra  # noqa: F401  (re-exported)
 from dualarm.cli.schema import GROUPS, SETTINGS, _writable, schema_node, to_app_config
-from dualarm.config import Config, ConfigError
+from dualarm.config import Config, ConfigError, KinematicsError, reference_key
 from dualarm.engine.plan import Job, Limits, Plan, check_run, name_parts, run_name
 from dualarm.locations import CONF_DIR, CONFIG_NAME
-from dualarm.model.arm import KinematicsError
-
-
-def override_key(override: str) -> str:
-    """``+controller.eps=1`` -> ``controller.eps``."""
-    return override.lstrip("+~").split("=", 1)[0]
-
-
-def is_hydra(override: str) -> bool:
-    """An override of Hydra itself (``hydra.x=...``, ``hydra/launcher=...``)."""
-    key = override_key(override)
-    return key == "hydra" or key.startswith(("hydra.", "hydra/"))
-
-
-def split_hydra(overrides: Sequence[str]) -> tuple[list[str], list[str]]:
-    """(Hydra's own overrides, the task's overrides), as Hydra splits them."""
-    hydra_ovs = [o for o in overrides if is_hydra(o)]
-    return hydra_ovs, [o for o in overrides if not is_hydra(o)]
 
 
 def make_loader(conf_dir: Path = CONF_DIR) -> Any:
@@ -248,6 +233,8 @@ class Planner:
         key = (group, current, tuple(o.input_line for o in ovs))
         got = self._groups.get(key)
         if got is None:
+            got = _plain_values(current, ovs)
+        if got is None:
             node = OmegaConf.structured(current)
             _writable(node)
             for o in ovs:
@@ -317,7 +304,7 @@ class Planner:
 
     def check_reachable(self, config: Config) -> None:
         """Raise KinematicsError if the path leaves the workspace (once per distinct reference)."""
-        from dualarm.simulation import check_reachable, reference_key
+        from dualarm.simulation import check_reachable
 
         key = reference_key(config)
         if key not in self._reach:
@@ -334,12 +321,21 @@ class Planner:
         scenario: str = "",
         expect_failure: bool = False,
         check: bool = True,
+        pending: dict[tuple, tuple[Config, Sequence[str]]] | None = None,
     ) -> Job:
-        """One validated job from its task overrides (see :meth:`resolve`)."""
+        """One validated job from its task overrides (see :meth:`resolve`).
+
+        With ``pending``, the reachability check is not made here: the job's config is
+        added to it, once per distinct reference, for :meth:`plan` to check them together.
+        """
         app, value_lines, runtime = self.resolve(overrides, hydra_overrides)
         config = app.config
         check_run(config, app.limits)  # before the reference is computed: a huge run is refused at once
-        if check:
+        if check and pending is not None:
+            key = reference_key(config)
+            if key not in self._reach:
+                pending.setdefault(key, (config, list(overrides)))
+        elif check:
             try:
                 self.check_reachable(config)
             except KinematicsError as exc:
@@ -370,9 +366,20 @@ class Planner:
         *,
         scenarios: Sequence[str] | None = None,
         expected: Sequence[bool] | None = None,
+        reach: Callable[[list[Config]], Callable[[], list[str | None]]] | None = None,
+        defer: bool = False,
     ) -> Plan:
-        """Every job validated, in order (the first bad one raises, naming it)."""
+        """Every job validated, in order (the first bad one raises, naming it).
+
+        ``reach``, if given, checks the paths instead of this process: it takes one config
+        per distinct reference and returns a function that gives, for each, None or why its
+        path cannot be followed (the command line passes the engine's workers, which have
+        the compiled kernel loaded, so that this process never loads numba). With ``defer``
+        the plan is returned before that answer, as :attr:`Plan.pending`:
+        :meth:`Plan.confirm` waits for it and raises its first problem.
+        """
         out = []
+        pending: dict[tuple, tuple[Config, Sequence[str]]] | None = {} if reach is not None else None
         for i, job in enumerate(jobs):
             try:
                 out.append(
@@ -381,12 +388,27 @@ class Planner:
                         hydra_overrides,
                         scenario=scenarios[i] if scenarios else "",
                         expect_failure=bool(expected[i]) if expected else False,
+                        pending=pending,
                     )
                 )
             except (BadInput, ConfigError) as exc:
                 where = f" (in the job {' '.join(job)})" if len(jobs) > 1 else ""
                 raise BadInput(str(exc) + where) from None
-        return Plan(out)
+        if not pending:
+            return Plan(out)
+        answer = reach([config for config, _ in pending.values()])
+
+        def confirm() -> None:
+            for (key, (_, job)), problem in zip(pending.items(), answer(), strict=True):
+                if problem is not None:
+                    where = f" (in the job {' '.join(job)})" if len(jobs) > 1 else ""
+                    raise BadInput(self._culprit(job, hydra_overrides, KinematicsError(problem)) + where)
+                self._reach.add(key)
+
+        plan = Plan(out, pending=confirm)
+        if not defer:
+            plan.confirm()
+        return plan
 
     def dictconfig(self, overrides: Sequence[str], hydra_overrides: Sequence[str] = ()) -> DictConfig:
         """The full composed DictConfig of one job (hydra node included), for Hydra callbacks."""
@@ -427,6 +449,40 @@ def make_job(
         expect_failure=expect_failure,
         run_id=cfg_hash,
     )
+
+
+#: Field types whose values :func:`_plain_values` sets without OmegaConf, and the value
+#: types each takes (as OmegaConf converts them: an int into a float field becomes a float).
+_PLAIN = {int: (int,), float: (float, int), str: (str,), bool: (bool,)}
+
+
+@functools.cache
+def _field_types(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _plain_values(current: Any, ovs: Sequence[Override]) -> Any:
+    """``current`` with the overrides' values, when each is a plain value for a plain field; else None.
+
+    The common case of a sweep (``sim.seed=range(0,1000)``, ``controller.k=0.5``): the
+    result is what OmegaConf's merge gives (the same conversions, then the dataclass's own
+    checks), for a fraction of its cost (creating the typed node takes ~1 ms). Anything
+    else (a nested key, a list, an interpolation, a value OmegaConf would convert or
+    refuse) returns None, for OmegaConf to merge.
+    """
+    types = _field_types(type(current))
+    changes = {}
+    for o in ovs:
+        sub = o.key_or_group.split(".", 1)[1]
+        value = o.value()
+        kind = types.get(sub)
+        accepted = _PLAIN.get(kind)
+        if accepted is None or "." in sub or isinstance(value, bool) != (kind is bool):
+            return None
+        if not isinstance(value, accepted):
+            return None
+        changes[sub] = float(value) if kind is float else value
+    return dataclasses.replace(current, **changes)
 
 
 def _schema_has(key: str) -> bool:

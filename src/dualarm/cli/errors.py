@@ -61,7 +61,7 @@ def describe(exc: BaseException) -> str:
     from hydra.errors import MissingConfigException
     from omegaconf.errors import ConfigKeyError, OmegaConfBaseException
 
-    from dualarm.model.arm import KinematicsError
+    from dualarm.config import KinematicsError
 
     if isinstance(exc, (ConfigError, BadInput)):
         return str(exc)

@@ -75,13 +75,13 @@ def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None, bo
         The claim was a dead process's: its run may be complete but not merged yet.
     """
     path = _path(study_dir, run_id)
-    folder = path.parent
-    if not folder.is_dir():
-        folder.mkdir(parents=True, exist_ok=True)
     took_over = False
-    for _ in range(3):
+    for _ in range(4):  # the folder made, a claim being written, a dead owner's renamed away
         try:
             fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileNotFoundError:  # the study's first claim: make the folder (not checked at every claim)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            continue
         except FileExistsError:
             who = owner(path)
             if who is not None and who.alive:
@@ -95,8 +95,10 @@ def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None, bo
             except FileNotFoundError:
                 pass
             continue
-        with os.fdopen(fd, "w") as fh:
-            fh.write(f"{HOST} {os.getpid()} {time.time():.3f}\n")
+        try:
+            os.write(fd, f"{HOST} {os.getpid()} {time.time():.3f}\n".encode())
+        finally:
+            os.close(fd)
         return path, None, took_over
     who = owner(path)
     return None, who or Owner(HOST, -1), False

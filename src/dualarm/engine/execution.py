@@ -96,13 +96,22 @@ def is_complete(job: Job, row: dict[str, Any] | None) -> bool:
 
 
 def units(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
-    """Consecutive jobs in units of about :data:`UNIT_SECONDS` each, at least 4 per worker."""
+    """Consecutive jobs in units of about :data:`UNIT_SECONDS` each, at least 4 per worker.
+
+    The last ``workers`` units' worth of jobs go in units a quarter that size, so that the
+    workers finish close together (a worker that draws the last full unit would otherwise
+    run alone for up to a unit's time while the others wait).
+    """
     if not jobs:
         return []
     est = Plan(list(jobs)).estimate()
     per_job = est.seconds / len(jobs)
     size = max(1, min(MAX_UNIT, int(UNIT_SECONDS / max(per_job, 1e-9)), math.ceil(len(jobs) / (4 * workers))))
-    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+    tail = len(jobs) - workers * size if workers > 1 and size >= 4 else len(jobs)
+    tail = max(tail, 0)
+    out = [list(jobs[i : min(i + size, tail)]) for i in range(0, tail, size)]
+    small = max(1, size // 4)
+    return out + [list(jobs[i : i + small]) for i in range(tail, len(jobs), small)]
 
 
 _queue: Any = None
@@ -121,7 +130,8 @@ def _unit_task(jobs: list[Job]) -> list[Outcome]:
     """A unit in a worker process: outcomes also go to the progress queue as they come."""
     from dualarm.engine.worker import run_unit
 
-    report = (lambda outs: _queue.put(outs)) if _queue is not None else None
+    # the live display needs no metrics: they come back once, with the unit's outcomes
+    report = (lambda outs: _queue.put([Outcome(**o.brief()) for o in outs])) if _queue is not None else None
     return run_unit(jobs, report)
 
 
@@ -172,12 +182,57 @@ def prestart(workers: int | None = None) -> None:
         _prestarted = LocalPool(max(1, int(workers or os.cpu_count() or 1))).start()
 
 
+def prestarted() -> bool:
+    """Whether this process has prestarted workers waiting for the next :func:`execute`."""
+    return _prestarted is not None
+
+
 def drop_prestarted() -> None:
     """Terminate prestarted workers that will not be used (e.g. after bad input)."""
     global _prestarted
     if _prestarted is not None:
         _prestarted.shutdown(now=True)
         _prestarted = None
+
+
+def _paths_problems(configs: Sequence[Any]) -> list[str | None]:
+    from dualarm.config import KinematicsError
+    from dualarm.simulation import check_reachable
+
+    out: list[str | None] = []
+    for cfg in configs:
+        try:
+            check_reachable(cfg)
+            out.append(None)
+        except KinematicsError as exc:
+            out.append(str(exc))
+    return out
+
+
+def check_paths(configs: Sequence[Any]) -> Callable[[], list[str | None]]:
+    """Check the configurations' paths; returns a function giving, for each, why it cannot be followed (or None).
+
+    Checked on a prestarted worker when there is one (it has the compiled kernel loaded,
+    and the command that plans the sweep then never loads numba): the function waits for
+    its answer, so that the command can go on meanwhile. In this process otherwise.
+    """
+    configs = list(configs)
+    if _prestarted is not None:
+        try:
+            future = _prestarted.pool.submit(_paths_problems, configs)
+        except (BrokenProcessPool, RuntimeError):
+            future = None
+        if future is not None:
+
+            def answer() -> list[str | None]:
+                try:
+                    return future.result()
+                except BrokenProcessPool:
+                    return _paths_problems(configs)
+
+            return answer
+    problems = _paths_problems(configs)
+    return lambda: problems
 
 
 def _take_prestarted(workers: int) -> LocalPool | None:
@@ -251,6 +306,7 @@ def execute(
         One outcome per job, in the plan's order.
     """
     t0 = time.perf_counter()
+    plan.confirm()  # checks still running elsewhere: nothing runs before they pass
     jobs = plan.jobs
     indexes = {d: complete_index(d) for d in plan.study_dirs}
     results: dict[int, Outcome] = {}

@@ -9,7 +9,6 @@ launcher writes one file per unit of jobs.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import shutil
@@ -79,7 +78,7 @@ class Ledger:
         final = self.path / f"{time.time_ns()}-{os.getpid()}-{uuid.uuid4().hex[:6]}.json"
         tmp = final.with_suffix(".part")
         try:
-            tmp.write_text(json.dumps([{**dataclasses.asdict(o), "metrics": None} for o in outcomes]))
+            tmp.write_text(json.dumps([o.brief() for o in outcomes]))
             os.replace(tmp, final)
         except OSError as exc:
             tmp.unlink(missing_ok=True)

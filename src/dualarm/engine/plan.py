@@ -18,11 +18,11 @@ import functools
 import math
 import os
 import shutil
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from dualarm.config import Config, ConfigError
+from dualarm.config import Config, ConfigError, n_steps
 from dualarm.io import config_hash
 from dualarm.sinks import RerunConfig
 
@@ -40,6 +40,9 @@ RRD_BYTES_PER_STEP = 340
 #: around it [s] (benchmarks/bench_kernel.py: 1.4-1.9 us per step at 2 substeps).
 SECONDS_PER_STEP = 1.9e-6
 SECONDS_PER_RUN = 3e-3
+#: Writing a time series, per row [s]: 10.7 ms for the default run's 5001 rows
+#: (:data:`dualarm.io.TIMESERIES_WRITE`), about as much again as simulating them.
+SECONDS_PER_ROW_WRITTEN = 2.2e-6
 #: Above this many runs in one sweep, recordings are written only when asked for.
 RERUN_SAVE_LIMIT = 50
 
@@ -201,9 +204,18 @@ class Plan:
 
     jobs: list[Job]
     notes: list[str] = field(default_factory=list)
+    #: A check that is still running elsewhere (the paths' reachability, on the engine's
+    #: workers): :meth:`confirm` waits for it and raises what it found.
+    pending: Callable[[], None] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         self.jobs = _unique(self.jobs)
+
+    def confirm(self) -> None:
+        """Wait for the plan's pending checks; raise the first problem they found (once)."""
+        pending, self.pending = self.pending, None
+        if pending is not None:
+            pending()
 
     def __len__(self) -> int:
         return len(self.jobs)
@@ -214,8 +226,6 @@ class Plan:
 
     def estimate(self) -> Estimate:
         """Memory of one run, disk and time of the whole plan (see the module's constants)."""
-        from dualarm.simulation import n_steps
-
         steps = 0
         memory = disk = 0
         seconds = 0.0
@@ -225,6 +235,7 @@ class Plan:
             memory = max(memory, n * (ROW_BYTES + WORK_BYTES_PER_STEP))
             if job.timeseries:
                 disk += n * DISK_BYTES_PER_ROW
+                seconds += n * SECONDS_PER_ROW_WRITTEN
             if job.rerun.mode == "save":
                 disk += n * RRD_BYTES_PER_STEP
             seconds += SECONDS_PER_RUN + n * SECONDS_PER_STEP * job.config.sim.substeps / 2
@@ -277,8 +288,6 @@ def check_run(config: Config, limits: Limits | None = None) -> None:
     ConfigError
         Naming ``sim.duration``, the steps and the memory the run needs.
     """
-    from dualarm.simulation import n_steps
-
     limits = limits or Limits()
     n = n_steps(config)
     memory = n * (ROW_BYTES + WORK_BYTES_PER_STEP)
@@ -299,8 +308,6 @@ def check_run(config: Config, limits: Limits | None = None) -> None:
 
 
 def _steps(job: Job) -> int:
-    from dualarm.simulation import n_steps
-
     return n_steps(job.config)
 
 

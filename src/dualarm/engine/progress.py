@@ -8,6 +8,7 @@ its own, above the live line, when it ends.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import threading
@@ -62,6 +63,14 @@ class Outcome:
     @property
     def done(self) -> bool:
         return self.status in ("ok", "failed")
+
+    def brief(self) -> dict:
+        """The outcome's fields without its metrics, as plain values (for the ledger and the progress queue)."""
+        return {f: getattr(self, f) for f in _BRIEF}
+
+
+#: The fields of an :class:`Outcome` but its metrics.
+_BRIEF = tuple(f.name for f in dataclasses.fields(Outcome) if f.name != "metrics")
 
 
 def _duration(seconds: float) -> str:

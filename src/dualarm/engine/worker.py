@@ -108,6 +108,7 @@ def run_job(job: Job) -> tuple[Outcome, dict | None]:
         timeseries=job.timeseries,
         recording=recorded,
         extra={"command": job.command, "overrides": " ".join(job.overrides), "expect_failure": job.expect_failure},
+        cfg_hash=job.run_id,  # a job's run id is its config hash (plan.Job)
     )
     numbers = {k: float(v) for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     outcome = Outcome(
@@ -136,14 +137,14 @@ class Completed:
 
     def _read(self, path: Path) -> None:
         try:
-            table = io.read_parquet(path, columns=self.COLUMNS)
+            table = io.read_table_file(path, columns=self.COLUMNS)
         except Exception:  # being replaced, or damaged: read_study reports it
             return
         for row in table.to_pylist():
             self.rows[row["run_id"]] = row
 
     def row(self, run_id: str, parts: bool = False) -> dict | None:
-        from dualarm.locations import METRICS, PARTS_DIR
+        from dualarm.locations import METRICS
 
         table = self.study_dir / METRICS
         try:
@@ -156,8 +157,7 @@ class Completed:
             if sig is not None:
                 self._read(table)
         if parts:
-            folder = self.study_dir / PARTS_DIR
-            for path in sorted(folder.glob("*.parquet")) if folder.is_dir() else []:
+            for path in io.part_files(self.study_dir):
                 if path.name not in self._seen:
                     self._seen.add(path.name)
                     self._read(path)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import njit
 
-from dualarm.config import ArmConfig
+from dualarm.config import ArmConfig, KinematicsError  # noqa: F401  (KinematicsError: re-exported)
 
 # LLVM fast-math flags for the compiled kernels: contraction to FMA, reassociation,
 # reciprocal and approximate-function rewrites. "nnan" and "ninf" are left out on
@@ -43,18 +43,6 @@ FASTMATH = {"contract", "arcp", "afn", "reassoc", "nsz"}
 # Index of each entry of the parameter vector P.
 L1, L2, L3, M2, M3, I1, JM, GRAV = range(8)
 N_ARM_PARAMS = 8
-
-
-class KinematicsError(ValueError):
-    """A target point is out of reach, or too close to a singular configuration.
-
-    ``index`` is the position, in the batch of targets, of the first bad one (``()``
-    for a single target, ``None`` when not known).
-    """
-
-    def __init__(self, message: str, index: tuple[int, ...] | None = None) -> None:
-        super().__init__(message)
-        self.index = index
 
 
 def arm_params(arm: ArmConfig, gravity: float = 9.81, mass_scale: float = 1.0) -> np.ndarray:

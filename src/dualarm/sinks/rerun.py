@@ -10,20 +10,21 @@ Timelines: ``sim_time`` (duration, simulated seconds) and ``step`` (sequence, th
 control-step index k, t = k dt). Data is sent per chunk of ``chunk_steps`` control
 steps with ``send_columns``, while the run goes.
 
-Entity paths (time series, ``rr.Scalars``, every control step). Series are grouped in
-three entities (one row per step each, which keeps the file and the logging cost small);
-the blueprint's views show subsets of them with ``visible_series`` overrides.
+Entity paths (time series, ``rr.Scalars``, every control step). Each entity holds the
+series of one view of the dashboard (:data:`PLOTS`), so that a view's legend lists what it
+draws and nothing else:
 
-====================  =====================================================================  =========
-``plots/joints``      ``q11, q11_ref, q12, q12_ref, q13, q13_ref``, the same for arm 2,       rad
-                      then the errors ``e11 .. e23`` (``q_ref - q``)
-``plots/control``     torques ``tau11 .. tau23`` [N m], then sliding variables                N m, rad/s
-                      ``s11 .. s23`` [rad/s] (SMC; PD logs them too)
-``plots/grasp``       normal forces ``f1_n, f2_n`` and their target ``F_d`` [N]; tangential   N, mm, -
-                      ``f1_ty, f1_tz, f2_ty, f2_tz`` [N]; object position error
-                      ``obj_err_x, _y, _z`` and its norm ``obj_err`` [mm]; ``mu1, mu2``
-                      (``|F_t| / F_n``, inf -> NaN)
-====================  =====================================================================  =========
+===========================  ===========================================================  =======
+``plots/errors``             joint errors ``e11 .. e23`` (``q_ref - q``)                   mrad
+``plots/joints/arm1``, ``2`` ``q11, q11_ref, q12, q12_ref, q13, q13_ref`` (arm 2: ``q2j``)   rad
+``plots/object_error``       object position error ``obj_err_x, _y, _z`` and its norm      mm
+                             ``obj_err``
+``plots/sliding``            sliding variables ``s11 .. s23`` (SMC; PD logs them too)      rad/s
+``plots/forces/normal``      normal forces ``f1_n, f2_n`` and their target ``F_d``          N
+``plots/forces/tangential``  ``f1_ty, f1_tz, f2_ty, f2_tz``                                 N
+``plots/mu``                 ``mu1, mu2`` (``|F_t| / F_n``, inf -> NaN)                    1
+``plots/torques``            torques ``tau11 .. tau23``                                    N m
+===========================  ===========================================================  =======
 
 Entity paths (3D scene, world frame of MODEL §1, metres; a frame every ``scene_period``)
 
@@ -31,24 +32,30 @@ Entity paths (3D scene, world frame of MODEL §1, metres; a frame every ``scene_
   end-effector, computed from the true q with the arm geometry, and ``rr.Points3D`` at
   the same 8 points (the joints);
 - ``world/object``: ``rr.Boxes3D`` at ``obj_{x,y,z}``, half size (L/2, 2 cm, 2 cm);
-- ``world/forces``: ``rr.Arrows3D`` from each end-effector, the contact force that it
-  applies to the object (``FORCE_SCALE`` metres per newton);
+- ``world/forces``: ``rr.Arrows3D``, the contact force that each end-effector applies to
+  the object (``FORCE_SCALE`` metres per newton), drawn ending at the contact point, so
+  that it pushes on the face from outside;
 - ``world/path/desired``: static ``rr.LineStrips3D``: the desired paths of end-effector
   1, end-effector 2 and the object, over the whole run;
 - ``world/path/followed``: the paths actually followed so far, one row per chunk;
 - ``events``: ``rr.TextLog`` of how the run ended (e.g. the drop time of a failed run).
 
-A default blueprint (3D scene, joint tracking, forces, torques) goes with the recording.
+A default blueprint goes with the recording: the 3D scene (its title states the arrows'
+scale) over the force plots on the left; the tracking plots (joint errors first) over the
+torques on the right, whose open tab shows 40 ms from t = 2 s (:data:`ZOOM`), where a sign
+SMC's switching is visible.
 It is built and converted to Arrow once per process (:func:`default_blueprint`) and only
 replayed into each recording, as is the static styling of the entities.
 
-Cost (``benchmarks/bench_rerun.py``, default 5 s run, 2-core machine shared with other
-jobs): a recording costs about 18-20 ms of wall clock and 25-30 ms of CPU wherever it is
-written (~5 ms for the recording, its blueprint and static data, ~10 ms for the five
-batches of time series (1.7 MB of float64) and 3D scene, ~4 ms at :meth:`RerunSink.close`
-for flushing and the footer), plus ``import rerun``, ~0.3 s once per process. By default
-(``rerun.writer=process``) this sink runs in a helper process (:mod:`dualarm.sinks.writer`)
-and the run only hands it its rows; ``rerun.writer=inline`` runs it in the run's process.
+Cost (``python benchmarks/bench_rerun.py --no-cli --repeats 10``, default 5 s run, 2-core
+machine shared with other jobs, medians): ``simulate`` with the sink takes 55 ms of wall clock
+with a saved recording against 17 ms without (83 ms of CPU, the helper process included),
+and the file is 2.8 MB. One entity per plot costs that much more than the three shared
+entities before it (40 ms, 61 ms of CPU and 2.2 MB, measured in the same session): every
+entity carries its own two time columns and its own ``send_columns`` call per batch. Add
+``import rerun``, ~0.3 s once per process. By default (``rerun.writer=process``) this sink
+runs in a helper process (:mod:`dualarm.sinks.writer`) and the run only hands it its rows;
+``rerun.writer=inline`` runs it in the run's process.
 
 Modes: ``save`` writes ``recording.rrd`` in the run folder as the run goes
 (``RecordingStream.save`` before anything is logged); ``spawn`` opens a local viewer, or,
@@ -75,6 +82,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.encodings import TimeRange
 
 from dualarm.sinks import RerunConfig, StreamSink, parse_url, port_in_use
 
@@ -99,13 +107,6 @@ _VECTORS = rr.Arrows3D.descriptor_vectors()
 # Servers hosted by this process in serve mode, by port: the recording that owns each.
 _SERVERS: dict[int, rr.RecordingStream] = {}
 
-# Series of the three time-series entities, in their order in each row.
-JOINT_SERIES = [n for i in (1, 2) for j in (1, 2, 3) for n in (f"q{i}{j}", f"q{i}{j}_ref")]
-JOINT_SERIES += [f"e{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-CONTROL_SERIES = [f"tau{i}{j}" for i in (1, 2) for j in (1, 2, 3)] + [f"s{i}{j}" for i in (1, 2) for j in (1, 2, 3)]
-GRASP_SERIES = ["f1_n", "f2_n", "F_d", "f1_ty", "f1_tz", "f2_ty", "f2_tz"]
-GRASP_SERIES += ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err", "mu1", "mu2"]
-
 # Colours (RGB). Arm 1 blue, arm 2 orange; joints 1-3 of arm 1 and of arm 2 in two
 # palettes, their references in lighter shades of the same hue.
 ARM_COLORS = ((31, 119, 180), (255, 127, 14))
@@ -114,17 +115,76 @@ OBJECT_COLOR = (44, 160, 44)
 TARGET_COLOR = (128, 128, 128)
 _JOINTS = (((31, 119, 180), (44, 160, 44), (214, 39, 40)), ((23, 190, 207), (148, 103, 189), (140, 86, 75)))
 _REFS = (((150, 190, 230), (160, 220, 160), (240, 160, 160)), ((150, 225, 235), (200, 180, 225), (200, 160, 150)))
-JOINT_SERIES_COLORS = [c for a in (0, 1) for j in range(3) for c in (_JOINTS[a][j], _REFS[a][j])]
-JOINT_SERIES_COLORS += [*_JOINTS[0], *_JOINTS[1]]
-CONTROL_SERIES_COLORS = [*_JOINTS[0], *_JOINTS[1]] * 2
-GRASP_SERIES_COLORS = [*ARM_COLORS, TARGET_COLOR, *ARM_COLORS, *REF_COLORS, *_JOINTS[0], TARGET_COLOR, *ARM_COLORS]
+_IJ = [(i, j) for i in (1, 2) for j in (1, 2, 3)]
 
 
-def _view(title: str, entity: str, series: list[str], shown: list[str], **kw: Any) -> rrb.TimeSeriesView:
-    """A time-series view of some series of one entity (``kw``: more view properties)."""
-    mask = [name in shown for name in series]
+def _arm(a: int) -> tuple[list[str], list[tuple]]:
+    names = [n for j in (1, 2, 3) for n in (f"q{a}{j}", f"q{a}{j}_ref")]
+    return names, [c for j in range(3) for c in (_JOINTS[a - 1][j], _REFS[a - 1][j])]
+
+
+#: The time-series entities: (entity, series names, colours, view title). Each entity holds
+#: exactly the series of one view, so that a view's legend lists what it draws and nothing
+#: it hides. The series of every entity, in this order, make one row of :func:`_plot_values`.
+PLOTS = [
+    ("plots/errors", [f"e{i}{j}" for i, j in _IJ], [*_JOINTS[0], *_JOINTS[1]], "Joint errors [mrad]"),
+    ("plots/joints/arm1", *_arm(1), "Arm 1 joints vs reference [rad]"),
+    ("plots/joints/arm2", *_arm(2), "Arm 2 joints vs reference [rad]"),
+    (
+        "plots/object_error",
+        ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err"],
+        [*_JOINTS[0], TARGET_COLOR],
+        "Object error [mm]",
+    ),  # fmt: skip
+    ("plots/sliding", [f"s{i}{j}" for i, j in _IJ], [*_JOINTS[0], *_JOINTS[1]], "Sliding variables [rad/s]"),
+    ("plots/forces/normal", ["f1_n", "f2_n", "F_d"], [*ARM_COLORS, TARGET_COLOR], "Normal forces vs target [N]"),
+    (
+        "plots/forces/tangential",
+        ["f1_ty", "f1_tz", "f2_ty", "f2_tz"],
+        [*ARM_COLORS, *REF_COLORS],
+        "Tangential forces [N]",
+    ),  # fmt: skip
+    ("plots/mu", ["mu1", "mu2"], list(ARM_COLORS), "mu_req = |F_t| / F_n [-]"),
+    ("plots/torques", [f"tau{i}{j}" for i, j in _IJ], [*_JOINTS[0], *_JOINTS[1]], "Torques [N m]"),
+]
+PLOT_SERIES = [name for _, names, _, _ in PLOTS for name in names]
+#: Where each entity's series sit in a row of :func:`_plot_values`.
+PLOT_SLICES = {}
+_k = 0
+for _entity, _names, _, _ in PLOTS:
+    PLOT_SLICES[_entity] = slice(_k, _k + len(_names))
+    _k += len(_names)
+del _k, _entity, _names
+_TITLES = {entity: title for entity, _, _, title in PLOTS}
+
+
+#: The 3D scene's camera [m]: behind the bases and above, looking at the paths (centred at
+#: y = 0.5 m, z = 0.3 m by default), so that the object's two faces, and the force arrows
+#: pushing on them, are seen from the side (the viewer's own framing showed the arrows
+#: edge-on or behind the object).
+EYE = (0.2, -0.3, 0.8)
+LOOK_AT = (0.0, 0.4, 0.28)
+
+#: The x axis of a plot starts this share of its time span before the data: the legend sits
+#: in that empty strip (top left), where it covers no data.
+LEGEND_LEAD = 0.12
+
+
+def _axis(start: float, end: float | None) -> rrb.TimeAxis:
+    """A ``sim_time`` axis from ``start`` [s] (to the end of the data when ``end`` is None)."""
+    return rrb.TimeAxis(
+        view_range=TimeRange(
+            start=rrb.TimeRangeBoundary.absolute(seconds=start),
+            end=rrb.TimeRangeBoundary.infinite() if end is None else rrb.TimeRangeBoundary.absolute(seconds=end),
+        )
+    )
+
+
+def _view(entity: str, duration: float, **kw: Any) -> rrb.TimeSeriesView:
+    """The time-series view of one of :data:`PLOTS` over a run of ``duration`` [s] (``kw``: more properties)."""
+    kw.setdefault("axis_x", _axis(-LEGEND_LEAD * duration, None))
     return rrb.TimeSeriesView(
-        name=title, origin=entity, overrides={entity: rr.SeriesLines.from_fields(visible_series=mask)}, **kw
+        name=kw.pop("name", _TITLES[entity]), origin=entity, plot_legend=rrb.PlotLegend(corner="LeftTop"), **kw
     )
 
 
@@ -140,48 +200,59 @@ def _zoom() -> rrb.VisibleTimeRange:
     )
 
 
-@functools.cache
-def blueprint() -> rrb.Blueprint:
-    """The default layout: 3D scene left; joint tracking, forces and torques right.
+def blueprint(duration: float = 5.0) -> rrb.Blueprint:
+    """The default layout of a run of ``duration`` [s]: the 3D scene and the forces left; tracking and torques right.
 
-    Built once per process: every recording of the process gets the same layout (and
-    the same view ids), so recordings opened together share their views.
+    Two rows of plots a side and the time panel collapsed, so that each plot is tall
+    enough for its axis to show its range. Each plot's legend lists exactly its series
+    and sits in a strip before the data (:data:`LEGEND_LEAD`). Built once per process
+    and run length: the recordings of a sweep get the same layout (and the same view
+    ids), so recordings opened together share their views.
     """
-    arm = [JOINT_SERIES[6 * a : 6 * a + 6] for a in (0, 1)]
-    j, c, g = "plots/joints", "plots/control", "plots/grasp"
+    return _blueprint(float(duration))
+
+
+@functools.cache
+def _blueprint(duration: float) -> rrb.Blueprint:
+    zoom = _axis(ZOOM[0] - LEGEND_LEAD * (ZOOM[1] - ZOOM[0]), ZOOM[1])
+
+    def view(entity: str, **kw: Any) -> rrb.TimeSeriesView:
+        return _view(entity, duration, **kw)
+
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="Scene", origin="world"),
+            rrb.Vertical(
+                rrb.Spatial3DView(
+                    name=f"Scene (force arrows {100 * FORCE_SCALE:g} cm per N)",
+                    origin="world",
+                    eye_controls=rrb.EyeControls3D(position=EYE, look_target=LOOK_AT, eye_up=(0.0, 0.0, 1.0)),
+                ),
+                rrb.Tabs(view("plots/forces/normal"), view("plots/forces/tangential"), view("plots/mu")),
+                row_shares=[3, 2],
+            ),
             rrb.Vertical(
                 rrb.Tabs(
-                    # the errors first: sub-milliradian errors are invisible on the angles' scale
-                    _view("Joint errors [rad]", j, JOINT_SERIES, JOINT_SERIES[12:]),
-                    _view("Arm 1 joints vs reference [rad]", j, JOINT_SERIES, arm[0]),
-                    _view("Arm 2 joints vs reference [rad]", j, JOINT_SERIES, arm[1]),
-                    _view("Object error [mm]", g, GRASP_SERIES, ["obj_err_x", "obj_err_y", "obj_err_z", "obj_err"]),
-                    _view("Sliding variables [rad/s]", c, CONTROL_SERIES, CONTROL_SERIES[6:]),
+                    # the errors first, in mrad: sub-milliradian errors are invisible on the angles' scale
+                    view("plots/errors"),
+                    view("plots/joints/arm1"),
+                    view("plots/joints/arm2"),
+                    view("plots/object_error"),
+                    view("plots/sliding"),
                 ),
                 rrb.Tabs(
-                    _view("Normal forces vs target [N]", g, GRASP_SERIES, ["f1_n", "f2_n", "F_d"]),
-                    _view("Tangential forces [N]", g, GRASP_SERIES, ["f1_ty", "f1_tz", "f2_ty", "f2_tz"]),
-                    _view("mu_req [-]", g, GRASP_SERIES, ["mu1", "mu2"]),
-                ),
-                rrb.Tabs(
-                    _view("Torques [N m]", c, CONTROL_SERIES, CONTROL_SERIES[:6]),
-                    _view(
-                        f"Torques, {1e3 * (ZOOM[1] - ZOOM[0]):.0f} ms from {ZOOM[0]:g} s [N m]",
-                        c,
-                        CONTROL_SERIES,
-                        CONTROL_SERIES[:6],
+                    view("plots/torques"),
+                    view(
+                        "plots/torques",
+                        name=f"Torques, {1e3 * (ZOOM[1] - ZOOM[0]):.0f} ms from {ZOOM[0]:g} s [N m]",
                         time_ranges=_zoom(),
-                    ),  # fmt: skip
+                        axis_x=zoom,
+                    ),
                     active_tab=1,  # the switching (a sign SMC's chattering) visible without zooming
                 ),
-                row_shares=[3, 2, 2],
             ),
             column_shares=[2, 3],
         ),
-        rrb.TimePanel(timeline=TIMELINE_TIME),
+        rrb.TimePanel(timeline=TIMELINE_TIME, state="collapsed"),
         collapse_panels=True,
     )
 
@@ -225,14 +296,18 @@ class CachedBlueprint:
             stream.log(entity_path, batches, **kwargs)
 
 
+def default_blueprint(duration: float = 5.0) -> rrb.Blueprint | CachedBlueprint:
+    """:func:`blueprint` of a run of ``duration`` [s], cached as Arrow batches (the plain blueprint if that fails)."""
+    return _default_blueprint(float(duration))
+
+
 @functools.cache
-def default_blueprint() -> rrb.Blueprint | CachedBlueprint:
-    """:func:`blueprint`, cached as Arrow batches (the plain blueprint if that fails)."""
+def _default_blueprint(duration: float) -> rrb.Blueprint | CachedBlueprint:
     try:
-        return CachedBlueprint(blueprint())
+        return CachedBlueprint(blueprint(duration))
     except Exception as exc:  # a rerun-sdk whose blueprint internals differ: the slow path still works
         log.debug("rerun: blueprint not cached (%s)", exc)
-        return blueprint()
+        return blueprint(duration)
 
 
 def recording_name(config: Any, name: str) -> str:
@@ -384,9 +459,7 @@ def _static_batches(object_length: float) -> list[tuple[str, list[Any]]]:
 
     half = [0.5 * object_length, OBJECT_HALF_YZ, OBJECT_HALF_YZ]
     return [
-        ("plots/joints", batches(rr.SeriesLines(names=JOINT_SERIES, colors=JOINT_SERIES_COLORS))),
-        ("plots/control", batches(rr.SeriesLines(names=CONTROL_SERIES, colors=CONTROL_SERIES_COLORS))),
-        ("plots/grasp", batches(rr.SeriesLines(names=GRASP_SERIES, colors=GRASP_SERIES_COLORS))),
+        *[(entity, batches(rr.SeriesLines(names=names, colors=colors))) for entity, names, colors, _ in PLOTS],
         ("world", batches(rr.ViewCoordinates.RIGHT_HAND_Z_UP)),
         (
             "world/arms",
@@ -396,7 +469,7 @@ def _static_batches(object_length: float) -> list[tuple[str, list[Any]]]:
             ),
         ),
         ("world/object", batches(rr.Boxes3D.from_fields(half_sizes=[half], colors=[OBJECT_COLOR], fill_mode="solid"))),
-        ("world/forces", batches(rr.Arrows3D.from_fields(colors=list(ARM_COLORS), radii=[0.003, 0.003]))),
+        ("world/forces", batches(rr.Arrows3D.from_fields(colors=list(ARM_COLORS), radii=[0.004, 0.004]))),
         (
             "world/path/followed",
             batches(rr.LineStrips3D.from_fields(colors=[*ARM_COLORS, OBJECT_COLOR], radii=[0.002] * 3)),
@@ -437,9 +510,14 @@ class RerunSink(StreamSink):
         self._every = max(1, int(round(cfg.scene_period / self._dt)))
         self._col = {c: k for k, c in enumerate(columns)}
         col = self._col
-        raw = JOINT_SERIES + CONTROL_SERIES + ["f1_n", "f2_n", "f1_ty", "f1_tz", "f2_ty", "f2_tz", "mu1", "mu2"]
+        # The rows' columns of every plotted series (the derived ones, F_d and the object's
+        # error, from their own columns in _plot_values), gathered in one pass per batch.
+        derived = {"F_d", "obj_err_x", "obj_err_y", "obj_err_z", "obj_err"}
+        self._copied = np.array([k for k, name in enumerate(PLOT_SERIES) if name not in derived])
+        raw = [name for name in PLOT_SERIES if name not in derived]
         raw += ["obj_x", "obj_y", "obj_z", "obj_x_ref", "obj_y_ref", "obj_z_ref"]
-        self._gather = np.array([col[c] for c in raw])  # every column the time series need, in one pass
+        self._gather = np.array([col[c] for c in raw])
+        self._k = {name: k for k, name in enumerate(PLOT_SERIES)}
         self._obj_cols = [col["obj_x"], col["obj_y"], col["obj_z"]]
         self._rows_sent = 0
         self._rows_seen = 0
@@ -465,7 +543,7 @@ class RerunSink(StreamSink):
 
     def _attach(self, rec: rr.RecordingStream, cfg: RerunConfig, run_dir: Path) -> bool:
         """Connect ``rec`` to its sink; False (after one warning) if there is none."""
-        bp = default_blueprint()
+        bp = default_blueprint(float(self._config.sim.duration))
         mode = cfg.mode
         if mode == "spawn":
             if not _has_display():
@@ -548,18 +626,9 @@ class RerunSink(StreamSink):
         t_ns = np.rint(t * 1e9).astype(np.int64)
         index = _index(t_ns, steps)
         n = rows.shape[0]
-        sub = rows[:, self._gather]  # (n, 38), see __init__ for the order
-        rec.send_columns("plots/joints", index, _scalars(sub[:, :18]))
-        rec.send_columns("plots/control", index, _scalars(sub[:, 18:30]))
-        grasp = np.empty((n, len(GRASP_SERIES)))
-        grasp[:, 0:2] = sub[:, 30:32]  # f1_n, f2_n
-        grasp[:, 2] = self._config.object.squeeze_force  # F_d
-        grasp[:, 3:7] = sub[:, 32:36]  # tangential
-        grasp[:, 7:10] = 1e3 * (sub[:, 38:41] - sub[:, 41:44])  # object error [mm]
-        grasp[:, 10] = np.sqrt(np.sum(grasp[:, 7:10] ** 2, axis=1))
-        mu = sub[:, 36:38]
-        grasp[:, 11:13] = np.where(np.isfinite(mu), mu, np.nan)
-        rec.send_columns("plots/grasp", index, _scalars(grasp))
+        values = self._plot_values(rows)
+        for entity, part in PLOT_SLICES.items():
+            rec.send_columns(entity, index, _scalars(values[:, part]))
 
         if not self._static_paths:
             self._log_desired(rec, rows[0])
@@ -567,6 +636,28 @@ class RerunSink(StreamSink):
         if np.any(sel):
             self._send_scene(rec, rows[sel], t_ns[sel], steps[sel])
         self._rows_sent += n
+
+    def _plot_values(self, rows: np.ndarray) -> np.ndarray:
+        """Every plotted series of the rows, shape (n, len(PLOT_SERIES)), in :data:`PLOT_SERIES` order.
+
+        Copied from the rows, except: the joint errors in mrad, the 5 N target ``F_d``, the
+        object's error from its position and reference [mm], and ``mu`` = inf (no normal
+        force) as NaN (a gap in the line).
+        """
+        k = self._k
+        sub = rows[:, self._gather]
+        n = rows.shape[0]
+        out = np.empty((n, len(PLOT_SERIES)))
+        m = len(self._copied)
+        out[:, self._copied] = sub[:, :m]
+        out[:, PLOT_SLICES["plots/errors"]] *= 1e3  # [rad] -> [mrad]
+        out[:, k["F_d"]] = self._config.object.squeeze_force
+        err = out[:, PLOT_SLICES["plots/object_error"]]
+        err[:, :3] = 1e3 * (sub[:, m : m + 3] - sub[:, m + 3 : m + 6])  # [mm]
+        err[:, 3] = np.sqrt(np.sum(err[:, :3] ** 2, axis=1))
+        mu = out[:, PLOT_SLICES["plots/mu"]]
+        mu[~np.isfinite(mu)] = np.nan
+        return out
 
     def _arm_points(self, rows: np.ndarray) -> np.ndarray:
         """Base, shoulder, elbow and end-effector of both arms, shape (m, 2, 4, 3) [m]."""
@@ -590,12 +681,15 @@ class RerunSink(StreamSink):
         force[:, 1, 0] = -rows[:, col["f2_n"]]  # arm 2 pushes face 2 towards -x
         force[:, :, 1] = rows[:, [col["f1_ty"], col["f2_ty"]]]
         force[:, :, 2] = rows[:, [col["f1_tz"], col["f2_tz"]]]
+        # Each arrow ends at its contact point, pushing on the face from outside (started at
+        # the end-effector, a 5 cm push would lie inside the 10 cm object, out of sight).
+        vectors = FORCE_SCALE * force
         rec.send_columns(
             "world/forces",
             index,
             [
-                _column(_ORIGINS, _vec3(ee.reshape(2 * m, 3)), 2),
-                _column(_VECTORS, _vec3(FORCE_SCALE * force.reshape(2 * m, 3)), 2),
+                _column(_ORIGINS, _vec3((ee - vectors).reshape(2 * m, 3)), 2),
+                _column(_VECTORS, _vec3(vectors.reshape(2 * m, 3)), 2),
             ],
         )
         k0, k = self._frames, min(self._frames + m, self._trace.shape[1])

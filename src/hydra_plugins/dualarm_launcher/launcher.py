@@ -42,7 +42,10 @@ class DualarmLauncher(Launcher):
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
         from dualarm.cli.compose import cached_plan, planner, remember_plan
+        from dualarm.cli.errors import BadInput
+        from dualarm.config import ConfigError
         from dualarm.engine import Progress, RayPool, execute
+        from hydra_plugins.dualarm_launcher.sweeper import bad_input
 
         assert self.config is not None and self.hydra_context is not None
         hydra_ovs = list(self.config.hydra.overrides.hydra)
@@ -61,6 +64,10 @@ class DualarmLauncher(Launcher):
             on = f"{n_workers} worker{'s' if n_workers > 1 else ''}" + (" (Ray)" if pool is not None else "")
             print(f"dualarm: {todo} runs to do{skip} on {on}, about {_duration(left)} -> {where}", flush=True)
 
+        try:
+            plan.confirm()  # confirmed by dualarm's sweeper; here when another sweeper ran
+        except (BadInput, ConfigError) as exc:
+            bad_input(exc)
         result = execute(plan, workers, pool=pool, progress=Progress(len(plan)), on_start=start)
         callbacks = self.hydra_context.callbacks
         per_job = bool(getattr(callbacks, "callbacks", None))

@@ -42,11 +42,20 @@ class DualarmSweeper(BasicSweeper):
         from dualarm.config import ConfigError
 
         hydra_ovs = list(self.config.hydra.overrides.hydra)
-        if cached_plan(hydra_ovs, batch) is not None:
-            return
         try:
-            plan = planner(self.hydra_context.config_loader).plan(batch, hydra_ovs)
+            plan = cached_plan(hydra_ovs, batch)
+            if plan is None:
+                plan = planner(self.hydra_context.config_loader).plan(batch, hydra_ovs)
+                remember_plan(hydra_ovs, batch, plan)
+            plan.confirm()  # e.g. the paths, checked on the engine's workers while Hydra set up
         except (BadInput, ConfigError) as exc:
-            print(f"dualarm: error: {exc}", file=sys.stderr)
-            raise SystemExit(2) from None
-        remember_plan(hydra_ovs, batch, plan)
+            bad_input(exc)
+
+
+def bad_input(exc: BaseException) -> None:
+    """Bad input found inside Hydra: one line, the prestarted workers stopped, exit status 2."""
+    from dualarm.engine import drop_prestarted
+
+    drop_prestarted()
+    print(f"dualarm: error: {exc}", file=sys.stderr)
+    raise SystemExit(2) from None
