@@ -327,3 +327,25 @@ def test_a_recording_is_complete_only_with_its_footer(tmp_path):
     data = rrd.read_bytes()
     rrd.write_bytes(data[:-100])
     assert not recording_complete(rrd)
+
+
+def test_units_cover_every_job_once_and_end_in_small_units(tmp_path):
+    """Consecutive units, each job once and in order; the last ``workers`` units' worth of jobs
+    in units a quarter that size, so that the workers finish together."""
+    from dualarm.engine.execution import MAX_UNIT, units
+
+    jobs = [Job(Config().replace(sim=dict(seed=s)), tmp_path, f"seed={s}", timeseries=False) for s in range(1008)]
+    for workers in (1, 2, 4):
+        got = units(jobs, workers)
+        assert [j.name for u in got for j in u] == [j.name for j in jobs]
+        sizes = [len(u) for u in got]
+        size = sizes[0]
+        assert size <= MAX_UNIT and all(s <= size for s in sizes)
+        if workers == 1:
+            assert set(sizes[:-1]) == {size}  # no small tail for a single worker
+            continue
+        start = len(jobs) - workers * size  # the last workers * size jobs: in units of at most size // 4
+        first = [sum(sizes[:i]) for i in range(len(sizes))]  # each unit's first job
+        assert start in first  # a unit starts where the tail does
+        tail = [n for f, n in zip(first, sizes, strict=True) if f >= start]
+        assert sum(tail) == workers * size and max(tail) == size // 4 and len(tail) >= 4 * workers
