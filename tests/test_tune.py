@@ -126,8 +126,10 @@ def test_a_killed_tuning_run_resumes_with_its_trials_intact(tmp_path):
     study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{db}")
     assert not [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]
     requeued = [t for t in study.trials if "requeued_from" in t.user_attrs]
-    killed = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL]
-    assert len(requeued) == len(killed)  # every interrupted trial's parameters were queued again
+    # Every interrupted trial's parameters were queued again; one killed before its parameters
+    # were drawn (between Optuna's ask and its suggestions) had nothing to run again.
+    killed = [t for t in study.trials if t.state == optuna.trial.TrialState.FAIL and t.params]
+    assert sorted(t.user_attrs["requeued_from"] for t in requeued) == sorted(t.number for t in killed)
     for t in requeued:
         assert t.params == study.trials[t.user_attrs["requeued_from"]].params
 
@@ -159,3 +161,21 @@ def test_bad_input_is_refused(tmp_path):
                              text=True, timeout=120)  # fmt: skip
         assert out.returncode == 2 and message in out.stderr, (argv, out.stderr)
     assert not (tmp_path / "tune").exists()
+
+
+def test_interrupted_trials_are_queued_again_with_their_parameters_when_they_had_any(tmp_path):
+    """A trial killed after its parameters were drawn runs again with them; one killed before
+    (between Optuna's ask and its suggestions) is only marked failed: nothing of it ran."""
+    from dualarm.tune import open_study
+
+    db = tmp_path / "t.db"
+    study = open_study(db, "x")
+    drawn = study.ask()
+    drawn.suggest_float("omega", 5.0, 400.0)
+    bare = study.ask()  # both left RUNNING, as a SIGKILL leaves them
+    study = open_study(db, "x")
+    states = {t.number: t.state for t in study.trials}
+    assert states[drawn.number] == states[bare.number] == optuna.trial.TrialState.FAIL
+    queued = [t for t in study.trials if t.state == optuna.trial.TrialState.WAITING]
+    assert [t.user_attrs["requeued_from"] for t in queued] == [drawn.number]
+    assert queued[0].system_attrs["fixed_params"] == {"omega": drawn.params["omega"]}  # what it will run

@@ -218,7 +218,8 @@ def open_study(storage: Path, name: str, seed: int = 0) -> Any:
     running = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
     for t in running:  # a previous process was killed while these ran: run their parameters again
         study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
-        study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number}, skip_if_exists=False)
+        if t.params:  # killed before its parameters were drawn: nothing ran, nothing to run again
+            study.enqueue_trial(t.params, user_attrs={"requeued_from": t.number}, skip_if_exists=False)
     return study
 
 

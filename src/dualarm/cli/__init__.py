@@ -475,8 +475,11 @@ def console_main() -> None:
     import logging
 
     logging.shutdown()
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a reader that went away (``dualarm -m ... | head``), a closed stream
+            pass
     os._exit(code if isinstance(code, int) else (0 if code is None else 1))
 
 
