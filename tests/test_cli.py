@@ -300,3 +300,39 @@ def test_a_large_sweep_is_planned_without_numba_and_a_bad_path_in_it_leaves_no_t
     assert "path.radius=0.5" in line and "singularity" in line
     assert " runs in " not in bad.stdout  # no summary: nothing ran
     assert not (tmp_path / "bad").exists()  # the study folder and Hydra's log folder removed
+    # A study that is already there (a killed sweep's unmerged part) is left exactly as it was.
+    study = tmp_path / "ok" / "runs"
+    io.write_part(study, [{"run_id": "x", "run_dir": "", "finished": 1.0}])
+
+    def listing() -> dict[str, int | None]:  # every entry; each file's time (a folder's changes with its entries)
+        return {str(p.relative_to(study)): None if p.is_dir() else p.stat().st_mtime_ns for p in study.rglob("*")}
+
+    before = listing()
+    again = subprocess.run([sys.executable, "-c", probe, *grid, "path.radius=0.5", f"out_root={tmp_path / 'ok'}"],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert again.returncode == 2 and "path.radius=0.5" in again.stderr
+    assert listing() == before  # no merge of the part, no clean-up, no lock, no Hydra log
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["-m", "sim.dt=0", "controller=smc,pd", "rerun=off"],
+        ["--cfg", "job", "sim.seed=-1"],
+        ["--cfg", "job", "payload.mass=0"],
+    ],  # fmt: skip
+)
+def test_values_refused_by_the_config_checks_give_one_line_in_a_sweep_and_with_cfg(tmp_path, args):
+    proc = dualarm(*args, f"out_root={tmp_path}", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    (line,) = lines(proc)
+    assert line.startswith("dualarm: error:") and args[-2 if args[0] == "-m" else -1].split("=")[0] in line
+
+
+def test_a_sweep_reports_every_run_and_its_status_to_a_reader_that_stops_early(tmp_path):
+    """``dualarm -m ... | head -1``: no traceback; every run still in the table; the exit status is the sweep's."""
+    cmd = f"{BIN / 'dualarm'} -m 'sim.seed=range(0,30)' {TINY} rerun=off out_root={tmp_path} | head -1"
+    proc = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert pq.read_table(tmp_path / "runs" / METRICS).num_rows == 30

@@ -162,6 +162,7 @@ PLAIN = [
     ["sim.seed=true"],  # a bool for an int field (a bool is an int in Python)
     ["sim.initial_offset=[0.01,0,0]"],  # a list: OmegaConf
     ["controller.lam=[5,5,5]"],
+    ["payload.mass=1" + "0" * 400],  # an int beyond any float, for a float field
 ]
 
 

@@ -349,3 +349,22 @@ def test_units_cover_every_job_once_and_end_in_small_units(tmp_path):
         assert start in first  # a unit starts where the tail does
         tail = [n for f, n in zip(first, sizes, strict=True) if f >= start]
         assert sum(tail) == workers * size and max(tail) == size // 4 and len(tail) >= 4 * workers
+
+
+def test_a_sweep_goes_on_when_a_prestarted_worker_died_before_it(tmp_path):
+    """A worker started ahead of the sweep (while the command planned) and killed before the first
+    unit: the units go to a fresh pool, and every run is done."""
+    import signal
+
+    from dualarm.engine import execution
+
+    execution.prestart(2)
+    pool = execution._prestarted
+    pool.pool.submit(os.getpid).result()  # the workers are up
+    victim = next(iter(pool.pool._processes))
+    os.kill(victim, signal.SIGKILL)
+    time.sleep(0.5)
+    jobs = [Job(Config().replace(sim=dict(seed=s)), tmp_path, f"seed={s}", timeseries=False) for s in range(200)]
+    result = execute(Plan(jobs), 2, progress=False)  # 200 default runs: enough work for the workers
+    assert result.workers == 2
+    assert [o.status for o in result.outcomes] == ["ok"] * 200

@@ -215,8 +215,8 @@ def maybe_prestart(n_jobs: int, task: Sequence[str], hydra_ovs: Sequence[str], w
     sim = {override_key(o): o.split("=", 1)[1] for o in task if override_key(o) in ("sim.duration", "sim.dt")}
     try:
         steps = float(sim.get("sim.duration", SimSettings.duration)) / float(sim.get("sim.dt", SimSettings.dt))
-    except ValueError:
-        return  # a sweep over the run length: the planner will say what it is
+    except (ValueError, ZeroDivisionError):
+        return  # a sweep over the run length, or sim.dt=0: the planner will say what it is
     if workers > 1 and n_jobs * (SECONDS_PER_RUN + steps * SECONDS_PER_STEP) >= IN_PROCESS_SECONDS:
         prestart(workers)
 
@@ -227,17 +227,23 @@ def _early_prestart(overrides: Sequence[str]) -> None:
     Before Hydra and the planner are loaded, so that the workers load the kernel while this
     process plans (the planner starts them later anyway, when this count cannot be made).
     """
+    from itertools import islice
+
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     from dualarm.cli.overrides import split_hydra
+    from dualarm.engine.plan import Limits
 
     hydra_ovs, task = split_hydra(overrides)
     try:
+        cap = next((int(o.split("=", 1)[1]) for o in task if o.startswith("limits.max_runs=")), Limits().max_runs)
         n = 1
         for o in OverridesParser.create().parse_overrides(list(task)):
             if o.is_sweep_override():
-                n *= sum(1 for _ in o.sweep_string_iterator())
-    except Exception:  # e.g. a glob over a group's options: the planner counts it
+                n *= sum(1 for _ in islice(o.sweep_string_iterator(), cap + 1))
+            if n > cap:
+                return  # over the run limit: the planner refuses it, no workers needed
+    except Exception:  # e.g. a glob over a group's options, or a limit that is no number: the planner says
         return
     maybe_prestart(n, task, hydra_ovs)
 
@@ -298,7 +304,9 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
 
     # A large sweep's paths are checked on the engine's (prestarted) workers while Hydra sets
     # up: the sweeper confirms the plan (:meth:`Plan.confirm`) before the first run.
-    plan = pl.plan(jobs, hydra_ovs, reach=check_paths if multirun else None, defer=multirun and prestarted())
+    # With no compiled kernel cached yet the workers first compile for ~20 s: check here.
+    defer = multirun and prestarted() and _cache_files_current()
+    plan = pl.plan(jobs, hydra_ovs, reach=check_paths if defer else None, defer=defer)
     plan = recordings_rule(plan, task, prog)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
     check_writable(plan.study_dirs)
@@ -343,17 +351,32 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     finally:
         outcomes = ledger.outcomes()
         ledger.remove()
-        for d in plan.study_dirs:
-            finish_study(d)
         if bad:  # nothing ran: leave no trace (Hydra's log folder of this sweep, the folders made for it)
-            _remove_new(logs, before, missing)
+            _remove_new(logs, before, missing)  # and the study as it was: no merge, no clean-up
         else:
-            print(summary(outcomes, time.perf_counter() - t0, len(plan)), flush=True)
-            print(f"results: {study_dir}", flush=True)
+            for d in plan.study_dirs:
+                finish_study(d)
+            emit(summary(outcomes, time.perf_counter() - t0, len(plan)))
+            emit(f"results: {study_dir}")
     if interrupted:
         print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
         return 130
     return exit_code(outcomes, len(plan))
+
+
+def emit(line: str) -> None:
+    """Print one line of the command's output now.
+
+    A reader that went away (``dualarm -m ... | head -3``) ends the output, not the
+    command: stdout goes to /dev/null from then on, and the command finishes its work and
+    exits with its own status.
+    """
+    try:
+        print(line, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
 
 
 def _remove_new(folder: Path, before: set[Path], made: Sequence[Path]) -> None:
@@ -406,7 +429,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
                 hydra_ovs, task = split_hydra(args.overrides)
                 planner().resolve(task, hydra_ovs)  # composition errors as one line; values are not run
-            except BadInput as exc:
+            except (BadInput, ConfigError) as exc:
                 fail(str(exc))
         if args.help:
             _hide_schema_groups()
@@ -429,9 +452,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         _hold_servers()
         outcome = last_outcome[0] if last_outcome else None
         if outcome is not None and outcome.status not in ("skipped",):
-            print(f"{outcome.name}: {outcome.status}" + (f" ({outcome.reason})" if outcome.reason else ""), flush=True)
+            emit(f"{outcome.name}: {outcome.status}" + (f" ({outcome.reason})" if outcome.reason else ""))
         if outcome is not None and outcome.run_dir:
-            print(f"results: {outcome.run_dir}", flush=True)
+            emit(f"results: {outcome.run_dir}")
         from dualarm.engine import exit_code
 
         raise SystemExit(exit_code([outcome] if outcome else [], 1))

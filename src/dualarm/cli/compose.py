@@ -481,7 +481,10 @@ def _plain_values(current: Any, ovs: Sequence[Override]) -> Any:
             return None
         if not isinstance(value, accepted):
             return None
-        changes[sub] = float(value) if kind is float else value
+        try:
+            changes[sub] = float(value) if kind is float else value
+        except OverflowError:  # an int beyond any float: OmegaConf's merge says so, naming the key
+            return None
     return dataclasses.replace(current, **changes)
 
 

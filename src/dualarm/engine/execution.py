@@ -381,8 +381,13 @@ def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, re
         drain = threading.Thread(target=_drain, args=(pool.queue, display, stop), daemon=True)
         drain.start()
     try:
-        pending = {pool.submit(b): b for b in batches}
+        pending = {}
         lost: list[list[Job]] = []
+        for b in batches:
+            try:
+                pending[pool.submit(b)] = b
+            except BrokenProcessPool:  # a worker died before the sweep (e.g. a prestarted one, killed)
+                lost.append(b)
         while pending:
             done, _ = wait(pending, return_when="FIRST_COMPLETED")
             for fut in done:
