@@ -233,31 +233,29 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # informative flags write nothing
 
 
-def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path, monkeypatch):
-    """``dualarm -m`` decides whether to announce a compile from numba's index files alone.
+def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path):
+    """``dualarm -m`` decides whether the workers have the kernel cached from numba's index files alone.
 
     The index is a pickle of numba's version, then of (sha256 of the source, overloads): a
     fake one with the right version and hash counts as cached, a wrong hash or version not.
     """
     import hashlib
     import pickle
-    import subprocess
     from importlib.metadata import version
 
-    import dualarm
-    from dualarm import cli, simulation
+    from dualarm import simulation
+    from dualarm.model import cache
 
     simulation.warm_up()
-    assert cli._cache_files_current() is simulation.kernel_cached() is True  # the real cache, as numba reads it
-    code = "import sys, dualarm.cli as c; assert c._cache_files_current(); assert 'numba' not in sys.modules"
+    assert cache.index_current() is simulation.kernel_cached() is True  # the real cache, as numba reads it
+    code = "import sys, dualarm.model.cache as c; assert c.index_current(); assert 'numba' not in sys.modules"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0  # and numba never loaded for it
 
     package = tmp_path / "dualarm"
     (package / "__pycache__").mkdir(parents=True)
     source = b"def run():\n    pass\n"
     (package / "kernel.py").write_bytes(source)
-    monkeypatch.setattr(dualarm, "__file__", str(package / "__init__.py"))
-    monkeypatch.setattr(cli, "_COMPILED", {"kernel": ("run",)})
+    compiled = {"kernel": ("run",)}
     index = package / "__pycache__" / f"kernel.run-1.py{sys.version_info.major}{sys.version_info.minor}.nbi"
     for numba_version, digest, cached in [
         (version("numba"), hashlib.sha256(source).digest(), True),
@@ -265,9 +263,9 @@ def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path, monke
         ("0.1.0", hashlib.sha256(source).digest(), False),
     ]:
         index.write_bytes(pickle.dumps(numba_version) + pickle.dumps((digest, {})))
-        assert cli._cache_files_current() is cached, (numba_version, cached)
+        assert cache.index_current(package, compiled) is cached, (numba_version, cached)
     index.unlink()
-    assert cli._cache_files_current() is False  # no index at all
+    assert cache.index_current(package, compiled) is False  # no index at all
 
 
 def test_a_large_sweep_is_planned_without_numba_and_a_bad_path_in_it_leaves_no_trace(tmp_path):

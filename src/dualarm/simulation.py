@@ -461,10 +461,12 @@ def simulate(
 
 
 def _compiled() -> list[Any]:
-    """The compiled functions a run calls (the others are inlined into them)."""
-    from dualarm import metrics, paths
+    """The compiled functions a run calls (:data:`dualarm.model.cache.COMPILED`)."""
+    import importlib
 
-    return [kernel.run, kernel.reference_joints, paths._sample, paths._geometry, metrics._accumulate]
+    from dualarm.model.cache import COMPILED
+
+    return [getattr(importlib.import_module(f"dualarm.{m}"), f) for m, names in COMPILED.items() for f in names]
 
 
 def kernel_cached() -> bool:

@@ -64,15 +64,8 @@ def check_writable(folders: Sequence[Path]) -> None:
                     pass
 
 
-def prepare_kernel(say=print, workers: bool = False) -> None:
-    """Load the compiled kernel; compile it first (saying so) if no cache of it exists.
-
-    With ``workers`` (the engine's workers will run every job, and they load the kernel
-    themselves), this process only looks for numba's cache files, without importing
-    numba (0.2 s), and compiles only when they are missing or older than the source.
-    """
-    if workers and _cache_files_current():
-        return
+def prepare_kernel(say=print) -> None:
+    """Load the compiled kernel; compile it first (saying so) if no cache of it exists."""
     from dualarm import simulation
 
     if not simulation.kernel_cached():
@@ -80,55 +73,6 @@ def prepare_kernel(say=print, workers: bool = False) -> None:
         t0 = time.perf_counter()
         simulation.warm_up()
         say(f"dualarm: kernel compiled in {time.perf_counter() - t0:.0f} s (cached for later runs)")
-
-
-#: The modules whose compiled functions a run calls, and those functions (see
-#: :func:`dualarm.simulation.kernel_cached`, which asks numba itself).
-_COMPILED = {"kernel": ("run", "reference_joints"), "paths": ("_sample", "_geometry"), "metrics": ("_accumulate",)}
-
-
-def _cache_files_current() -> bool:
-    """Whether numba's cache holds every compiled function for the current source, without importing numba.
-
-    Numba keeps ``__pycache__/<module>.<function>-<line>.py<ver>.nbi`` beside a writable
-    source: a pickle of numba's version, then of ``(sha256 of the source, overloads)``. The
-    version and the hash are read here (the overloads, whose unpickling needs numba, are
-    not). False whenever in doubt, and the caller then asks numba itself.
-    """
-    import hashlib
-    from importlib.metadata import version
-
-    import dualarm
-
-    package = Path(dualarm.__file__).parent
-    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
-    try:
-        numba_version = version("numba")
-        for module, functions in _COMPILED.items():
-            digest = hashlib.sha256((package / f"{module}.py").read_bytes()).digest()
-            for fn in functions:
-                index = (package / "__pycache__").glob(f"{module}.{fn}-*.{tag}.nbi")
-                if not any(_index_stamp(p) == (numba_version, digest) for p in index):
-                    return False
-    except Exception:
-        return False
-    return True
-
-
-def _index_stamp(path: Path) -> tuple[str, bytes] | None:
-    """(numba version, source hash) of one numba cache index file, or None."""
-    import pickle
-    import pickletools
-
-    with open(path, "rb") as fh:
-        head = pickle.load(fh)  # numba's version: a plain string
-        data = fh.read()
-    if not isinstance(head, str):
-        return None
-    for _, arg, _ in pickletools.genops(data):  # the first bytes of (stamp, overloads)
-        if isinstance(arg, bytes):
-            return head, arg
-    return None
 
 
 def _uses_writer(overrides: Sequence[str]) -> bool:
@@ -231,12 +175,12 @@ def _early_prestart(overrides: Sequence[str]) -> None:
 
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from dualarm.cli.overrides import split_hydra
+    from dualarm.cli.overrides import max_runs, split_hydra
     from dualarm.engine.plan import Limits
 
     hydra_ovs, task = split_hydra(overrides)
     try:
-        cap = next((int(o.split("=", 1)[1]) for o in task if o.startswith("limits.max_runs=")), Limits().max_runs)
+        cap = max_runs(task, Limits().max_runs)
         n = 1
         for o in OverridesParser.create().parse_overrides(list(task)):
             if o.is_sweep_override():
@@ -301,11 +245,12 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
     if multirun:
         maybe_prestart(len(jobs), task, hydra_ovs, workers)
     from dualarm.engine.execution import check_paths, prestarted
+    from dualarm.model import cache
 
     # A large sweep's paths are checked on the engine's (prestarted) workers while Hydra sets
     # up: the sweeper confirms the plan (:meth:`Plan.confirm`) before the first run.
     # With no compiled kernel cached yet the workers first compile for ~20 s: check here.
-    defer = multirun and prestarted() and _cache_files_current()
+    defer = multirun and prestarted() and cache.index_current()
     plan = pl.plan(jobs, hydra_ovs, reach=check_paths if defer else None, defer=defer)
     plan = recordings_rule(plan, task, prog)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
@@ -444,9 +389,8 @@ def main(argv: Sequence[str] | None = None) -> None:
 
         drop_prestarted()
         fail(str(exc))
-    from dualarm.engine.execution import prestarted
-
-    prepare_kernel(workers=args.multirun and prestarted())
+    if plan.pending is None:  # a plan still being checked on the workers: they have the kernel, cached
+        prepare_kernel()
     if not args.multirun:
         launch(argv)
         _hold_servers()

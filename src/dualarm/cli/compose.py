@@ -36,7 +36,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from dualarm.cli.errors import BadInput, describe, unknown_key
-from dualarm.cli.overrides import is_hydra, override_key, split_hydra  # noqa: F401  (re-exported)
+from dualarm.cli.overrides import is_hydra, max_runs, override_key, split_hydra  # noqa: F401  (re-exported)
 from dualarm.cli.schema import GROUPS, SETTINGS, _writable, schema_node, to_app_config
 from dualarm.config import Config, ConfigError, KinematicsError, reference_key
 from dualarm.engine.plan import Job, Limits, Plan, check_run, name_parts, run_name
@@ -121,7 +121,7 @@ class Planner:
                     n *= sum(1 for _ in o.sweep_string_iterator())
                 except Exception as exc:
                     raise BadInput(f"{o.input_line}: {describe(exc)}") from None
-        cap = _limit_from(overrides, limits)
+        cap = max_runs(overrides, (limits or Limits()).max_runs)
         if n > cap:
             raise BadInput(
                 f"limits.max_runs: the sweep has {n:,} runs, more than the limit of {cap:,}; "
@@ -520,17 +520,6 @@ def _check_hydra(cfg: DictConfig) -> None:
             raise BadInput(f"hydra.launcher.n_jobs: must be >= 1 (or -1 for one per core), got {n}")
     if ours and launcher.backend not in ("local", "ray"):
         raise BadInput(f"hydra.launcher.backend: must be local or ray, got {launcher.backend!r}")
-
-
-def _limit_from(overrides: Sequence[str], limits: Limits | None) -> int:
-    cap = (limits or Limits()).max_runs
-    for o in overrides:
-        if override_key(o) == "limits.max_runs":
-            try:
-                cap = int(o.split("=", 1)[1])
-            except ValueError:
-                raise BadInput(f"limits.max_runs: must be an integer, got {o.split('=', 1)[1]!r}") from None
-    return cap
 
 
 # One planner per process: the command line, the sweeper and the launcher share its caches.

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -57,3 +58,56 @@ def drop_if_stale(probe: Callable[..., Any], depends_on: Sequence[str | Path]) -
         stamp.write_text(digest)
     except OSError:
         pass
+
+
+#: The compiled functions a run calls, by module of the package (the others are inlined
+#: into them): what :func:`dualarm.simulation.kernel_cached` and :func:`index_current` check.
+COMPILED = {"kernel": ("run", "reference_joints"), "paths": ("_sample", "_geometry"), "metrics": ("_accumulate",)}
+
+
+def index_current(package: Path | None = None, compiled: dict[str, tuple[str, ...]] | None = None) -> bool:
+    """Whether numba's cache holds every compiled function for the current source, without importing numba.
+
+    Numba keeps ``__pycache__/<module>.<function>-<line>.py<ver>.nbi`` beside a writable
+    source: a pickle of numba's version, then of ``(sha256 of the source, overloads)``. The
+    version and the hash are read here (the overloads, whose unpickling needs numba, are
+    not). False whenever in doubt, and the caller then asks numba itself.
+
+    Parameters
+    ----------
+    package : path, optional
+        The package folder (dualarm's by default).
+    compiled : dict, optional
+        Module -> names of its compiled functions (:data:`COMPILED` by default).
+    """
+    from importlib.metadata import version
+
+    package = Path(package) if package is not None else Path(__file__).resolve().parent.parent
+    tag = f"py{sys.version_info.major}{sys.version_info.minor}"
+    try:
+        numba_version = version("numba")
+        for module, functions in (compiled or COMPILED).items():
+            digest = hashlib.sha256((package / f"{module}.py").read_bytes()).digest()
+            for fn in functions:
+                index = (package / "__pycache__").glob(f"{module}.{fn}-*.{tag}.nbi")
+                if not any(_index_stamp(p) == (numba_version, digest) for p in index):
+                    return False
+    except Exception:
+        return False
+    return True
+
+
+def _index_stamp(path: Path) -> tuple[str, bytes] | None:
+    """(numba version, source hash) of one numba cache index file, or None."""
+    import pickle
+    import pickletools
+
+    with open(path, "rb") as fh:
+        head = pickle.load(fh)  # numba's version: a plain string
+        data = fh.read()
+    if not isinstance(head, str):
+        return None
+    for _, arg, _ in pickletools.genops(data):  # the first bytes of (stamp, overloads)
+        if isinstance(arg, bytes):
+            return head, arg
+    return None
