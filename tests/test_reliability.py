@@ -137,7 +137,11 @@ def test_study_jobs_must_be_positive(tmp_path):
 def test_validation_of_a_very_long_run_stays_in_bounded_memory(tmp_path):
     """Item 12: checking that a 10-hour run's path is reachable once built its whole reference (8 GB)."""
     study = tmp_path / "long.yaml"
-    study.write_text("description: a long run\nsweeps:\n  long: sim.duration=36000 limits.max_run_memory_gb=100\n")
+    # timeseries=false: the check is of memory; a 10-hour time series (about 32 GB) would make the dry
+    # run's disk check refuse it on a machine with less free space than that.
+    study.write_text(
+        "description: a long run\nsweeps:\n  long: sim.duration=36000 limits.max_run_memory_gb=100 timeseries=false\n"
+    )
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     proc = run(str(study), "--dry-run", "--out", str(tmp_path), cwd=tmp_path, script="dualarm-study")
     after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # [kB] the largest child so far
