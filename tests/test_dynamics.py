@@ -25,8 +25,10 @@ import pytest
 from dualarm.config import ArmConfig
 from dualarm.kernel import (
     N_AUX,
+    N_TG,
     N_W,
     N_X,
+    ROT_MAX,
     W_B1,
     W_BX1,
     W_BX2,
@@ -39,6 +41,8 @@ from dualarm.kernel import (
     W_MU,
     W_SLIP,
     X_Z,
+    _rotate,
+    _trig_all,
     contacts,
     rhs,
     rk4_step,
@@ -324,3 +328,69 @@ def test_contact_forces_are_equal_and_opposite(seed):
         gen = armmod.mass_matrix(q, ARM) @ (dx_c[6 + i : 9 + i] - dx_0[6 + i : 9 + i])
         np.testing.assert_allclose(gen, -armmod.jacobian(q, ARM).T @ F, rtol=0, atol=1e-11)
     np.testing.assert_allclose(m_obj * (dx_c[15:18] - dx_0[15:18]), F1 + F2, rtol=0, atol=1e-11)
+
+
+def test_stage_sines_and_cosines_by_angle_addition_match_sin_and_cos():
+    """The step loop's sines and cosines at the RK4 stages (``kernel._rotate``) against numpy's.
+
+    Angle addition from sin q0, cos q0 with the series of sin d and cos d - 1 (truncated
+    below 1e-17 for |d| <= ROT_MAX): the result may differ from sin(q0 + d) by libm's own
+    rounding of sin q0 and cos q0 (<= 1 ulp) and the rounding of the sum (<= 1 ulp), so
+    2 eps absolute. Measured: 0.5 eps over these 2,000 draws. A series one term short
+    (d^5/120 dropped) errs by 2.7e-11 at d = 0.02 and fails this by five orders. Increments
+    above ROT_MAX take sin and cos directly: checked too.
+    """
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(2000):
+        x0 = rng.uniform(-4.0, 4.0, 6)
+        d = rng.uniform(-ROT_MAX, ROT_MAX, 6) * rng.choice([1.0, 1e-3, 1e-9], 6)
+        d[rng.integers(6)] = rng.choice([ROT_MAX, -ROT_MAX, 0.0, 0.3, -2.0])  # edges, and the direct branch
+        x = x0 + d
+        tg0, tg = np.empty(N_TG), np.empty(N_TG)
+        _trig_all(x0, tg0)
+        _rotate(x0, tg0, x, tg)
+        worst = max(worst, np.abs(tg[0::2] - np.sin(x)).max(), np.abs(tg[1::2] - np.cos(x)).max())
+    assert worst <= 2 * np.finfo(float).eps
+
+
+def test_rk4_step_is_the_textbook_rk4_of_rhs():
+    """``rk4_step`` (stage sines and cosines by angle addition) against RK4 written out on ``rhs``.
+
+    ``rhs`` evaluates sin and cos directly at every stage, so the two differ only by
+    rounding: 7.7 eps of (1 + |x|) measured over these states and steps; the bound is
+    64 eps. A stage taking the wrong angles (e.g. the step's start instead of the stage)
+    errs by O(h |qd|) in its sines and fails by many orders. Steps of 0.5 to 4 ms at rates
+    of 1-35 rad/s take both branches of the angle addition (|d| below and above ROT_MAX).
+    The contacts are stiff but mu is 1e9, so the return mapping at the start moves nothing.
+    """
+    fe = np.zeros(3)
+
+    def f(y, W, tau):
+        dy = np.empty(N_X)
+        rhs(P, W, y, tau, 1.0, fe, dy)
+        return dy
+
+    worst = 0.0
+    W = pack_w(gains=(1e4, 20.0, 5e3, 10.0))
+    for seed in range(20):
+        x = random_state(seed)
+        x[12:15] = 0.5 * (contacts_points(x, W)[0] + contacts_points(x, W)[1])  # object between the hands
+        tau = np.random.default_rng(seed).normal(0.0, 2.0, 6)
+        for h in (H, 1e-3, 4e-3):
+            k1 = f(x, W, tau)
+            k2 = f(x + 0.5 * h * k1, W, tau)
+            k3 = f(x + 0.5 * h * k2, W, tau)
+            k4 = f(x + h * k3, W, tau)
+            ref = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            y = x.copy()
+            rk4_step(P, W, y, tau, 1.0, fe, h, np.zeros(N_AUX), *[np.zeros(N_X) for _ in range(5)])
+            worst = max(worst, (np.abs(y - ref) / (1.0 + np.abs(x) + np.abs(ref))).max())
+    assert worst <= 64 * np.finfo(float).eps
+
+
+def contacts_points(x: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Both end-effector positions [m] at x (from ``kernel.contacts``)."""
+    out = np.empty(16)
+    contacts(P, W, x, out)
+    return out[10:13], out[13:16]

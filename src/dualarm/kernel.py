@@ -85,6 +85,14 @@ K_D = 6  # penetration [m]
 K_FN = 7  # normal force [N]
 K_FT2 = 8  # squared tangential force |F_t|^2 applied (on or inside the cone) [N^2]
 
+# The sines and cosines of the six joint angles, shape (N_TG,): (sin q_j, cos q_j) at 2 j.
+N_TG = 12
+
+# Largest joint-angle increment [rad] (from a control instant to an RK4 stage) taken by
+#: angle addition in :func:`_rotate`; the series' truncation error is below 1e-17 there.
+ROT_MAX = 0.02
+
+
 # Status codes returned by run()
 OK = 0
 LOST_CONTACT_1 = 1
@@ -206,11 +214,13 @@ def _contact(W, mu, ex, evx, evy, evz, ox, ovx, ovy, ovz, zy, zz, side):
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def kin(P, W, x, kc):
+def _kin(P, W, x, kc, tg):
     """End-effector positions and contact forces of both arms at state x into ``kc`` (2 KC,).
 
     What the step loop records and checks at a control instant (before the substep's
-    return mapping); the same arithmetic as :func:`_deriv`.
+    return mapping); the same arithmetic as :func:`_deriv`. The sines and cosines of the
+    joint angles, evaluated here, go into ``tg`` (see :func:`_trig_all`) for the RK4 step
+    that starts from x.
     """
     mu = W[W_MU]
     for arm in range(2):
@@ -220,6 +230,12 @@ def kin(P, W, x, kc):
         w2 = x[7 + i]
         w3 = x[8 + i]
         s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
+        tg[2 * i] = s1
+        tg[2 * i + 1] = c1
+        tg[2 * i + 2] = s2
+        tg[2 * i + 3] = c2
+        tg[2 * i + 4] = s3
+        tg[2 * i + 5] = c3
         px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
         j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
         px += W[W_BX1 + arm]
@@ -242,11 +258,55 @@ def kin(P, W, x, kc):
         kc[o + K_FT2] = ft2
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def kin(P, W, x, kc):
+    """End-effector positions and contact forces of both arms at state x into ``kc`` (2 KC,).
+
+    The step loop's record of a control instant (see the ``K_*`` indices), for tests and checks.
+    """
+    _kin(P, W, x, kc, np.empty(N_TG))
+
+
 @njit(cache=True, inline="always", fastmath=FASTMATH)
-def _deriv(P, W, x, tau, m_obj, fext, dx, aux, slide):
+def _trig_all(x, tg):
+    """Sines and cosines of the joint angles x[0:6] into ``tg`` (N_TG,)."""
+    for j in range(6):
+        tg[2 * j] = math.sin(x[j])
+        tg[2 * j + 1] = math.cos(x[j])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _rotate(x0, tg0, x, tg):
+    """Sines and cosines of the joint angles x[0:6] from those at x0 (``tg0``), into ``tg``.
+
+    Angle addition, ``sin(q0 + d) = s0 + (s0 (cos d - 1) + c0 sin d)`` and likewise for
+    the cosine, with ``d = q - q0`` (exact in floating point) and the Taylor series of
+    ``sin d`` to d^7 and of ``cos d - 1`` to d^6: their truncation errors are below
+    d^9/9! and d^8/8!, under 1e-17 for |d| <= ROT_MAX, so the result is as accurate as
+    ``math.sin`` and ``math.cos`` (to rounding) at a tenth of their cost. A larger
+    increment (a diverging run) is evaluated directly.
+    """
+    for j in range(6):
+        d = x[j] - x0[j]
+        if abs(d) > ROT_MAX:
+            tg[2 * j] = math.sin(x[j])
+            tg[2 * j + 1] = math.cos(x[j])
+        else:
+            d2 = d * d
+            sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)))
+            cm = -0.5 * d2 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+            s = tg0[2 * j]
+            c = tg0[2 * j + 1]
+            tg[2 * j] = s + (s * cm + c * sd)
+            tg[2 * j + 1] = c + (c * cm - s * sd)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _deriv(P, W, x, tg, tau, m_obj, fext, dx, aux, slide):
     """Time derivative of the state into ``dx``; returns the penetrations (d1, d2) [m] at x.
 
-    With ``slide`` the contacts first slide back onto their cones (:func:`_project`, which
+    ``tg`` holds the sines and cosines of x's joint angles (:func:`_trig_all`). With
+    ``slide`` the contacts first slide back onto their cones (:func:`_project`, which
     moves x's anchors and adds to ``aux``): the start of an RK4 substep.
     """
     g = P[7]
@@ -263,13 +323,17 @@ def _deriv(P, W, x, tau, m_obj, fext, dx, aux, slide):
     foz = fext[2] - m_obj * g
     for arm in range(2):
         i = 3 * arm
-        q1 = x[i]
-        q2 = x[i + 1]
-        q3 = x[i + 2]
         w1 = x[6 + i]
         w2 = x[7 + i]
         w3 = x[8 + i]
-        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(q1, q2, q3)
+        s1 = tg[2 * i]
+        c1 = tg[2 * i + 1]
+        s2 = tg[2 * i + 2]
+        c2 = tg[2 * i + 3]
+        s3 = tg[2 * i + 4]
+        c3 = tg[2 * i + 5]
+        s23 = s2 * c3 + c2 * s3
+        c23 = c2 * c3 - s2 * s3
         px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
         j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
         vx = j00 * w1 + j01 * w2 + j02 * w3
@@ -346,7 +410,9 @@ def rhs(P, W, x, tau, m_obj, fext, dx):
         Penetration of contacts 1 and 2 at x [m].
     """
     aux = np.empty(0)  # not used: no return mapping here
-    return _deriv(P, W, x, tau, m_obj, fext, dx, aux, False)
+    tg = np.empty(N_TG)
+    _trig_all(x, tg)
+    return _deriv(P, W, x, tg, tau, m_obj, fext, dx, aux, False)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -358,7 +424,7 @@ def contacts(P, W, x, out):
     normal force Fn [N]; then both end-effector positions [m] in ``out[10:16]``.
     """
     kc = np.empty(2 * KC)
-    kin(P, W, x, kc)
+    _kin(P, W, x, kc, np.empty(N_TG))
     for arm in range(2):
         o = KC * arm
         for c in range(3):
@@ -376,9 +442,34 @@ def project(P, W, x, aux):
     onto it, adding the slip [m] and its dissipation [J] to ``aux`` (see :func:`_project`).
     """
     kc = np.empty(2 * KC)
-    kin(P, W, x, kc)
+    _kin(P, W, x, kc, np.empty(N_TG))
     for arm in range(2):
         _project(W, x, arm, kc[KC * arm + K_FN], aux)
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _rk4(P, W, x, tg0, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt, tg):
+    """:func:`rk4_step` with the sines and cosines of x's joint angles given (``tg0``); ``tg`` is scratch.
+
+    The stages' sines and cosines come from ``tg0`` by angle addition (:func:`_rotate`).
+    """
+    n = x.shape[0]
+    d1, d2 = _deriv(P, W, x, tg0, tau, m_obj, fext, k1, aux, True)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k1[j]
+    _rotate(x, tg0, xt, tg)
+    _deriv(P, W, xt, tg, tau, m_obj, fext, k2, aux, False)
+    for j in range(n):
+        xt[j] = x[j] + 0.5 * h * k2[j]
+    _rotate(x, tg0, xt, tg)
+    _deriv(P, W, xt, tg, tau, m_obj, fext, k3, aux, False)
+    for j in range(n):
+        xt[j] = x[j] + h * k3[j]
+    _rotate(x, tg0, xt, tg)
+    _deriv(P, W, xt, tg, tau, m_obj, fext, k4, aux, False)
+    for j in range(n):
+        x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return d1, d2
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -388,21 +479,12 @@ def rk4_step(P, W, x, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt):
     The contacts first slide back onto their friction cones (the return mapping, which
     moves the anchors in x and adds the slip and its dissipation to ``aux``); the step is
     taken from that state. Returns the penetrations (d1, d2) [m] at the step's start.
+    The step loop takes this step (:func:`_rk4`), with the sines and cosines at a later
+    substep's start carried from the control instant by angle addition (:func:`_rotate`).
     """
-    n = x.shape[0]
-    d1, d2 = _deriv(P, W, x, tau, m_obj, fext, k1, aux, True)
-    for j in range(n):
-        xt[j] = x[j] + 0.5 * h * k1[j]
-    _deriv(P, W, xt, tau, m_obj, fext, k2, aux, False)
-    for j in range(n):
-        xt[j] = x[j] + 0.5 * h * k2[j]
-    _deriv(P, W, xt, tau, m_obj, fext, k3, aux, False)
-    for j in range(n):
-        xt[j] = x[j] + h * k3[j]
-    _deriv(P, W, xt, tau, m_obj, fext, k4, aux, False)
-    for j in range(n):
-        x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-    return d1, d2
+    tg0 = np.empty(N_TG)
+    _trig_all(x, tg0)
+    return _rk4(P, W, x, tg0, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt, np.empty(N_TG))
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -474,6 +556,10 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
     k4s = np.empty(nx)
     xt = np.empty(nx)
     kc = np.empty(2 * KC)
+    tg0 = np.empty(N_TG)  # sines and cosines of the joint angles at the substep's start
+    tg = np.empty(N_TG)
+    tgs = np.empty(N_TG)
+    xs = np.empty(6)
     tau = np.zeros(6)
     sv = np.zeros(6)
     qm = np.empty(6)
@@ -486,7 +572,7 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
     contact = W[W_CONTACT] != 0.0
     for k in range(k0, k1):
         t = k * dt
-        kin(P, W, x, kc)
+        _kin(P, W, x, kc, tg0)
         if k > 0:
             # state at the end of the previous period: check finiteness, the grasp, the slip
             for j in range(nx):
@@ -566,8 +652,16 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
         # integrate the control period with the torque held
         for j in range(3):
             fe[j] = fext[k, j]
+        # sin and cos of the joint angles: exact at the control instant (kin), carried
+        # from there to a later substep's start by angle addition
+        for j in range(6):
+            xs[j] = x[j]
+        for j in range(N_TG):
+            tgs[j] = tg0[j]
         for sub in range(nsub):
-            d1, d2 = rk4_step(P, W, x, tau, m_obj[k], fe, h, aux, k1s, k2s, k3s, k4s, xt)
+            if sub > 0:
+                _rotate(xs, tgs, x, tg0)
+            d1, d2 = _rk4(P, W, x, tg0, tau, m_obj[k], fe, h, aux, k1s, k2s, k3s, k4s, xt, tg)
             if contact and sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
                 # the grasp was lost at the start of this substep
                 code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)
