@@ -368,3 +368,24 @@ def test_a_sweep_goes_on_when_a_prestarted_worker_died_before_it(tmp_path):
     result = execute(Plan(jobs), 2, progress=False)  # 200 default runs: enough work for the workers
     assert result.workers == 2
     assert [o.status for o in result.outcomes] == ["ok"] * 200
+
+
+def test_a_worker_draws_the_noise_of_a_seed_once(monkeypatch):
+    """Runs of one seed share one draw of the sensor noise (``worker._noise``): the same
+    array for every controller and path, equal to the run's own draw; a new seed draws
+    anew; the cache stays within its byte bound (set here to four draws)."""
+    from dualarm import Config
+    from dualarm.engine import worker
+    from dualarm.simulation import _noise, n_steps
+
+    monkeypatch.setattr(worker, "_noises", type(worker._noises)())
+    base = Config().replace(noise={"sigma": 1e-4}, sim={"duration": 0.2, "seed": 3})
+    monkeypatch.setattr(worker, "NOISE_CACHE_BYTES", 4 * n_steps(base) * 6 * 8)
+    first = worker._noise(base)
+    other = base.replace(controller={"kind": "pd", "name": "pd"}, path={"kind": "square"})
+    assert worker._noise(other) is first
+    assert np.array_equal(first, _noise(other, n_steps(other), None))
+    seeds = [worker._noise(base.replace(sim={"seed": s})) for s in range(4, 10)]
+    assert not np.array_equal(seeds[0], first)
+    assert len(worker._noises) == 4 and sum(a.nbytes for a in worker._noises.values()) <= worker.NOISE_CACHE_BYTES
+    assert worker._noise(base.replace(noise={"sigma": 0.0})) is None  # no noise: zeros drawn by the run

@@ -83,6 +83,7 @@ def test_chunked_run_equals_unchunked(overrides: dict) -> None:
     assert all(c.shape[1] == len(dualarm.COLUMNS) for c in chunks)
     assert all(len(c) <= 123 for c in chunks)
     assert np.array_equal(np.vstack(chunks), full.data)
+    assert _same_metrics(part.metrics, full.metrics)  # the loop's running sums carried across chunks
     if full.ok:
         n = len(full.data)
         assert len(chunks) == math.ceil(n / 123)
@@ -175,3 +176,67 @@ def test_required_friction_coefficient_is_reported() -> None:
             ratio = np.hypot(res[f"f{i}_ty"], res[f"f{i}_tz"]) / res[f"f{i}_n"]
             assert np.allclose(res[f"mu{i}"], ratio, rtol=1e-12, atol=0.0)  # same formula, round-off
         assert mu == pytest.approx(max(res["mu1"].max(), res["mu2"].max()))
+
+
+@pytest.mark.parametrize("overrides", [{}, {"path": {"kind": "square"}, "payload": {"mass": 2.0}}])
+def test_reference_is_solved_at_every_instant_alike(overrides: dict) -> None:
+    """The reference at rest after the lap (taken from the previous instant, not solved
+    again) equals the IK solved at each of those instants alone, bit for bit; and the
+    end-effector commands and desired forces are MODEL §1 and §4's offsets of the path.
+
+    Exact equality: the same arithmetic on the same inputs. The targets are checked
+    against numpy's own evaluation of the formulas (both plain IEEE arithmetic).
+    """
+    from dualarm.paths import sample
+    from dualarm.simulation import reference
+
+    cfg = Config().replace(**overrides)
+    ref = reference(cfg)
+    t = np.arange(ref["q"].shape[0]) * cfg.sim.dt
+    lap = int(np.ceil(cfg.path.lap_time / cfg.sim.dt))
+    assert np.array_equal(ref["q"][lap + 1], ref["q"][-1])  # the path is at rest after its lap
+    for k in (lap - 1, lap, lap + 1, lap + 400, len(t) - 1):
+        alone = reference(cfg, t[k : k + 1])
+        for key in ("q", "qd", "qdd", "ee", "fdes"):
+            assert alone[key][0].tobytes() == ref[key][k].tobytes(), (key, k)
+    path = sample(cfg.path, t)
+    reach = 0.5 * cfg.object.length - cfg.object.squeeze_force / cfg.object.k_e
+    sag = cfg.payload.mass * cfg.uncertainty.payload_scale * cfg.sim.gravity / (2.0 * cfg.object.k_t)
+    ee = np.hstack([path.p + [-reach, 0.0, sag], path.p + [reach, 0.0, sag]])
+    load = 0.5 * cfg.payload.mass * cfg.uncertainty.payload_scale * (path.a + [0.0, 0.0, cfg.sim.gravity])
+    fdes = np.hstack([load + [cfg.object.squeeze_force, 0.0, 0.0], load - [cfg.object.squeeze_force, 0.0, 0.0]])
+    assert np.array_equal(ref["ee"], ee)
+    assert np.array_equal(ref["fdes"], fdes)
+
+
+def _same_metrics(a: dict, b: dict) -> bool:
+    """The same keys and values, bit for bit (NaN equal to NaN)."""
+    same = lambda x, y: x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))  # noqa: E731
+    return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        {},
+        {"noise": ENCODER, "disturbance": {"name": "payload_step", "payload_step_weight": 1.0}},
+        {"controller": PD, "noise": {"sigma": 0.07}},
+    ],
+    ids=["nominal", "payload-step", "pd-dropped"],
+)
+def test_metrics_summed_in_the_step_loop_equal_the_pass_over_the_stored_rows(overrides: dict) -> None:
+    """``simulate`` takes the metrics' sums from the step loop (each row added as it is
+    written, ``kernel.accumulate_row``); ``metrics.compute`` over the stored rows (a
+    DataFrame, as read back from Parquet) makes the pass itself. Bit for bit equal: the same
+    compiled function on the same rows in the same order. The failed run checks sums
+    over a run cut short, and the payload step the window after a disturbance.
+    """
+    from dualarm.metrics import compute
+
+    res = simulate(Config().replace(**overrides))
+    again = compute(
+        res.to_pandas(), res.config, status=res.status, reason=res.reason, fail_time=res.fail_time,
+        failure=res.failure,
+    )  # fmt: skip
+    assert _same_metrics(res.metrics, again)
+    assert res.metrics["ise11"] > 0.0 and math.isfinite(res.metrics["effort"])  # real sums, not a default

@@ -75,7 +75,17 @@ A_FILT = 0  # 12: estimated joint rates (6), then the last measured angles (6)
 A_SLIP = 12  # 2: accumulated slip of contact 1, 2 [m]
 A_WSLIP = 14  # 2: energy dissipated by sliding at contact 1, 2 [J]
 A_SLID = 16  # 2: 1 if the contact slid during the current control period
-N_AUX = 18
+A_ACC = 18  # N_ACC: the metrics' running sums over the rows written (accumulate_row)
+
+# Layout of the metrics' accumulator (dualarm.metrics reads it): per joint blocks of 6
+M_ISE, M_IAE, M_ITAE, M_SQ, M_MAXE = 0, 6, 12, 18, 24
+M_EE_SQ, M_EE_MAX = 30, 32  # per arm
+M_OBJ_SQ, M_OBJ_MAX = 34, 35
+M_F_SQ, M_F_MAX, M_FA_SQ, M_FA_MAX = 36, 39, 42, 45  # (squeeze, f1, f2) each
+M_TV, M_EFFORT, M_MU_MAX, M_FN_MIN, M_DROPS, M_N_AFTER = 48, 49, 50, 51, 52, 53
+M_SLIDING, M_MARGIN_MIN = 54, 56  # sliding time per contact, then the smallest friction margin
+N_ACC = 57
+N_AUX = A_ACC + N_ACC
 
 # Per-arm block of what kin() gives the step loop at a control instant, shape (2 * KC,)
 KC = 9
@@ -154,6 +164,101 @@ C_SLIDING = COLUMNS.index("sliding1")
 C_MARGIN = COLUMNS.index("margin1")
 C_WSLIP = COLUMNS.index("wslip1")
 N_COLS = len(COLUMNS)
+
+
+@njit(cache=True)
+def accumulate_start(acc):
+    """Reset the metrics' accumulator ``acc`` (N_ACC,) before a run's first row."""
+    for i in range(N_ACC):
+        acc[i] = 0.0
+    acc[M_FN_MIN] = math.inf
+    acc[M_MARGIN_MIN] = math.inf
+
+
+@njit(cache=True)
+def accumulate_row(d, k, fd, k_after, acc):
+    """Add row k of ``d`` (rows, N_COLS) to the metrics' accumulator ``acc`` (N_ACC,).
+
+    Sums, maxima and trapezoidal integrals (over the interval from row k - 1) of the
+    metrics of :mod:`dualarm.metrics`; ``fd`` is the desired squeeze [N], and rows
+    ``k >= k_after`` form the window after the disturbance. The step loop calls this as
+    it writes each row, and :func:`dualarm.metrics.compute` over stored rows: compiled
+    apart, without fast-math (not inlined into the loop), both give the same sums, bit
+    for bit.
+    """
+    t = d[k, C_T]
+    for c in range(2):
+        margin = d[k, C_MARGIN + c]
+        if margin < acc[M_MARGIN_MIN]:
+            acc[M_MARGIN_MIN] = margin
+    if k > 0:
+        h = t - d[k - 1, C_T]
+        for c in range(2):  # the flag of row k: the contact slid in the period that ends there
+            acc[M_SLIDING + c] += h * d[k, C_SLIDING + c]
+        for j in range(6):
+            e0 = d[k - 1, C_E + j]
+            e1 = d[k, C_E + j]
+            acc[M_ISE + j] += 0.5 * h * (e0 * e0 + e1 * e1)
+            acc[M_IAE + j] += 0.5 * h * (abs(e0) + abs(e1))
+            acc[M_ITAE + j] += 0.5 * h * (d[k - 1, C_T] * abs(e0) + t * abs(e1))
+        p0 = 0.0
+        p1 = 0.0
+        for j in range(6):
+            a0 = d[k - 1, C_TAU + j]
+            a1 = d[k, C_TAU + j]
+            p0 += a0 * a0
+            p1 += a1 * a1
+            acc[M_TV] += abs(a1 - a0)
+        acc[M_EFFORT] += 0.5 * h * (p0 + p1)
+    for j in range(6):
+        e = d[k, C_E + j]
+        acc[M_SQ + j] += e * e
+        if abs(e) > acc[M_MAXE + j]:
+            acc[M_MAXE + j] = abs(e)
+    for arm in range(2):
+        s = 0.0
+        for c in range(3):
+            diff = d[k, C_EE + 3 * arm + c] - d[k, C_EEREF + 3 * arm + c]
+            s += diff * diff
+        acc[M_EE_SQ + arm] += s
+        if math.sqrt(s) > acc[M_EE_MAX + arm]:
+            acc[M_EE_MAX + arm] = math.sqrt(s)
+    s = 0.0
+    for c in range(3):
+        diff = d[k, C_OBJ + c] - d[k, C_OBJREF + c]
+        s += diff * diff
+    acc[M_OBJ_SQ] += s
+    if math.sqrt(s) > acc[M_OBJ_MAX]:
+        acc[M_OBJ_MAX] = math.sqrt(s)
+    f1 = d[k, C_F]
+    f2 = d[k, C_F + 3]
+    after = k >= k_after
+    if after:
+        acc[M_N_AFTER] += 1.0
+    for m in range(3):
+        if m == 0:
+            err = 0.5 * (f1 + f2) - fd
+        elif m == 1:
+            err = f1 - fd
+        else:
+            err = f2 - fd
+        acc[M_F_SQ + m] += err * err
+        if abs(err) > acc[M_F_MAX + m]:
+            acc[M_F_MAX + m] = abs(err)
+        if after:
+            acc[M_FA_SQ + m] += err * err
+            if abs(err) > acc[M_FA_MAX + m]:
+                acc[M_FA_MAX + m] = abs(err)
+    for c in range(2):
+        mu = d[k, C_MU + c]
+        if mu > acc[M_MU_MAX]:
+            acc[M_MU_MAX] = mu
+    if f1 < acc[M_FN_MIN]:
+        acc[M_FN_MIN] = f1
+    if f2 < acc[M_FN_MIN]:
+        acc[M_FN_MIN] = f2
+    if (f1 == 0.0 and d[k, C_DELTA] > 0.0) or (f2 == 0.0 and d[k, C_DELTA + 1] > 0.0):
+        acc[M_DROPS] += 1.0
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -489,7 +594,7 @@ def rk4_step(P, W, x, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt):
 
 @njit(cache=True, fastmath=FASTMATH)
 def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, eeref, objref, fdes, noise, m_obj,
-        fext, dt, nsub, out):  # fmt: skip
+        fext, dt, nsub, fdes_sq, k_after, out):  # fmt: skip
     """Simulate control steps k0 .. k1-1; write one row per step into ``out``.
 
     The run can be split into chunks (for live streaming): ``x``, ``aux`` and ``cstate``
@@ -514,8 +619,9 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
         Sensor parameters.
     x : ndarray, shape (22,)
         State at step k0; advanced in place to step k1.
-    aux : ndarray, shape (18,)
-        Velocity estimator, slip and dissipation (see the ``A_*`` indices); zeros at k0 = 0.
+    aux : ndarray, shape (N_AUX,)
+        Velocity estimator, slip and dissipation, and the metrics' accumulator of the rows
+        written (see the ``A_*`` indices and :func:`accumulate_row`); zeros at k0 = 0.
     k0, k1 : int
         First step and one past the last step of this chunk.
     qref, qdref, qddref : ndarray, shape (n, 6)
@@ -536,6 +642,10 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
         Control period [s].
     nsub : int
         RK4 substeps per control period.
+    fdes_sq : float
+        The desired squeeze [N], for the metrics (:func:`accumulate_row`).
+    k_after : int
+        First row of the window after the disturbance (n when there is none), for the metrics.
     out : ndarray, shape (n, N_COLS)
         Output rows, columns as :data:`COLUMNS` (references, errors and friction included).
 
@@ -567,6 +677,7 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
     fhat = np.zeros(6)
     fe = np.empty(3)
     h = dt / nsub
+    acc = aux[A_ACC : A_ACC + N_ACC]
     ideal = S[S_VEL] == 0.0
     alpha = S[S_ALPHA]
     contact = W[W_CONTACT] != 0.0
@@ -647,6 +758,9 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
             row[C_WSLIP + arm] = aux[A_WSLIP + arm]
             aux[A_SLID + arm] = 0.0
         row[C_MASS] = m_obj[k]
+        if k == 0:
+            accumulate_start(acc)
+        accumulate_row(out, k, fdes_sq, k_after, acc)
         if k == n - 1:
             break
         # integrate the control period with the torque held
@@ -675,13 +789,68 @@ REF_OUT_OF_REACH = 1
 REF_SINGULAR = 2
 
 
+@njit(cache=True, inline="always")
+def _same_instant(pe, pv, pa, o, k):
+    """Whether instant k has the same target (arm at ``o``), velocity and acceleration as k - 1."""
+    for c in range(3):
+        if pe[k, o + c] != pe[k - 1, o + c] or pv[k, c] != pv[k - 1, c] or pa[k, c] != pa[k - 1, c]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def reference_targets(p, a, reach, sag, half_mass, g, squeeze, ee, fdes):
+    """End-effector commands and desired forces along the object path (MODEL §1, §4).
+
+    Plain IEEE arithmetic (no fast-math), the same operations as the numpy expressions
+    they replace.
+
+    Parameters
+    ----------
+    p, a : ndarray, shape (n, 3)
+        Object path [m] and its acceleration [m/s^2].
+    reach : float
+        Each end-effector's x offset from the object's centre [m] (half the length less
+        the squeeze's compression).
+    sag : float
+        Height offset [m]: the static stretch of the tangential springs under the payload.
+    half_mass : float
+        Half the (estimated) payload mass [kg]: each arm carries half.
+    g : float
+        Gravity [m/s^2].
+    squeeze : float
+        Squeeze force [N].
+    ee : ndarray, shape (n, 6)
+        Output: end-effector commands [m], arm 1 then arm 2.
+    fdes : ndarray, shape (n, 6)
+        Output: desired force of each arm on the object [N], ``half_mass (a + g e_z)``
+        plus the squeeze along +x (arm 1) and -x (arm 2).
+    """
+    for k in range(p.shape[0]):
+        for c in range(3):
+            pc = p[k, c]
+            ee[k, c] = pc
+            ee[k, 3 + c] = pc
+            load = half_mass * (a[k, c] + (g if c == 2 else 0.0))
+            fdes[k, c] = load
+            fdes[k, 3 + c] = load
+        ee[k, 0] -= reach
+        ee[k, 3] += reach
+        ee[k, 2] += sag
+        ee[k, 5] += sag
+        fdes[k, 0] += squeeze
+        fdes[k, 3] -= squeeze
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def reference_joints(P, bx, elbow, pe, pv, pa, sing_tol, q, qd, qdd):
     """Joint references of both arms from their end-effector targets (MODEL §1).
 
     Closed-form IK, then ``qd = J^-1 v`` and ``qdd = J^-1 (a - Jdot qd)`` at every
     instant. Both end-effector targets are the object path plus a constant offset, so
-    they share its velocity and acceleration.
+    they share its velocity and acceleration. An instant whose target, velocity and
+    acceleration equal the previous instant's (the path at rest after its lap) takes the
+    previous instant's result, which is what solving it again would give.
 
     Parameters
     ----------
@@ -714,6 +883,12 @@ def reference_joints(P, bx, elbow, pe, pv, pa, sing_tol, q, qd, qdd):
     for arm in range(2):
         o = 3 * arm
         for k in range(n):
+            if k > 0 and _same_instant(pe, pv, pa, o, k):
+                for j in range(3):
+                    q[k, o + j] = q[k - 1, o + j]
+                    qd[k, o + j] = qd[k - 1, o + j]
+                    qdd[k, o + j] = qdd[k - 1, o + j]
+                continue
             x = pe[k, o] - bx[arm]
             y = pe[k, o + 1]
             h = pe[k, o + 2] - l1

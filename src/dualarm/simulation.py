@@ -148,13 +148,10 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
     reach = 0.5 * cfg.object.length - delta_d
     sag = m_hat * g / (2.0 * cfg.object.k_t)  # static stretch of each tangential spring
     n = t.shape[0]
-    ee = np.empty((n, 6))
-    ee[:, 0:3] = path.p
-    ee[:, 0] -= reach
-    ee[:, 3:6] = path.p
-    ee[:, 3] += reach
-    ee[:, 2] += sag
-    ee[:, 5] += sag
+    # The end-effector commands, and the desired force of each arm on the object: the
+    # squeeze plus half the inertial and gravity load of the (estimated) payload.
+    ee, fdes = np.empty((n, 6)), np.empty((n, 6))
+    kernel.reference_targets(path.p, path.a, reach, sag, 0.5 * m_hat, g, float(cfg.object.squeeze_force), ee, fdes)
     q, qd, qdd = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
     bx = np.array([-arm.base_separation / 2, arm.base_separation / 2])
     status, k, i = kernel.reference_joints(
@@ -175,14 +172,6 @@ def reference(cfg: Config, t: np.ndarray | None = None) -> dict[str, np.ndarray]
             "arm stretched, folded or over its yaw axis)",
             index=(int(k),),
         )
-    # Desired force of each arm on the object: the squeeze plus half the inertial and
-    # gravity load of the (estimated) payload.
-    load = 0.5 * m_hat * (path.a + np.array([0.0, 0.0, g]))
-    fdes = np.empty((n, 6))
-    fdes[:, 0:3] = load
-    fdes[:, 3:6] = load
-    fdes[:, 0] += cfg.object.squeeze_force
-    fdes[:, 3] -= cfg.object.squeeze_force
     return {"obj": path.p, "ee": ee, "q": q, "qd": qd, "qdd": qdd, "fdes": fdes}
 
 
@@ -300,6 +289,15 @@ def _disturbances(cfg: Config, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return m, f
 
 
+def noise_key(cfg: Config) -> tuple:
+    """What a run's sensor noise depends on: runs with the same key draw the same noise.
+
+    The noise of a seed is the same for every controller, path and disturbance (the
+    comparisons are paired), so a sweep's runs of one seed can share one draw.
+    """
+    return (cfg.sim.seed, cfg.noise.sigma, n_steps(cfg))
+
+
 def _noise(cfg: Config, n: int, rng: np.random.Generator | None) -> np.ndarray:
     """Angle noise [rad], shape (n, 6): the same sequence for every controller of a seed."""
     if cfg.noise.sigma == 0.0:
@@ -351,6 +349,13 @@ class Prepared:
     def n(self) -> int:
         return self.m_obj.shape[0]
 
+    @property
+    def k_after(self) -> int:
+        """First control instant at or after the first disturbance (n when there is none)."""
+        from dualarm.metrics import after_index
+
+        return after_index(np.arange(self.n) * self.cfg.sim.dt, self.cfg)  # the rows' times, k dt
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A fresh ``(x, aux, controller state)`` for a run from its start."""
         return self.x0.copy(), np.zeros(kernel.N_AUX), np.zeros(self.params["state_size"])
@@ -362,12 +367,17 @@ class Prepared:
         p, r, s = self.params, self.ref, self.cfg.sim
         return kernel.run(
             p["P"], p["Ph"], p["W"], p["law"], p["G"], cstate, p["ff"], p["S"], x, aux, k0, k1, r["q"], r["qd"],
-            r["qdd"], r["ee"],
-            r["obj"], r["fdes"], self.noise, self.m_obj, self.fext, s.dt, s.substeps, out,
+            r["qdd"], r["ee"], r["obj"], r["fdes"], self.noise, self.m_obj, self.fext, s.dt, s.substeps,
+            float(self.cfg.object.squeeze_force), self.k_after, out,
         )  # fmt: skip
 
 
-def prepare(cfg: Config, rng: np.random.Generator | None = None, ref: dict[str, np.ndarray] | None = None) -> Prepared:
+def prepare(
+    cfg: Config,
+    rng: np.random.Generator | None = None,
+    ref: dict[str, np.ndarray] | None = None,
+    noise: np.ndarray | None = None,
+) -> Prepared:
     """Build the kernel's inputs for one run (see :class:`Prepared`).
 
     Parameters
@@ -378,12 +388,19 @@ def prepare(cfg: Config, rng: np.random.Generator | None = None, ref: dict[str, 
     ref : dict, optional
         ``reference(cfg)``, if already computed (for a run with the same
         :func:`reference_key`); computed here otherwise.
+    noise : ndarray, shape (n, 6), optional
+        The run's angle noise [rad], if already drawn (for a run with the same
+        :func:`noise_key`, and no ``rng``); drawn here otherwise. Only read.
     """
     n = n_steps(cfg)
     t = np.arange(n) * cfg.sim.dt
     ref = reference(cfg, t) if ref is None else ref
     m_obj, fext = _disturbances(cfg, t)
-    return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, _noise(cfg, n, rng))
+    if noise is None or rng is not None:
+        noise = _noise(cfg, n, rng)
+    elif noise.shape != (n, 6):
+        raise ValueError(f"noise has shape {noise.shape}; this run needs ({n}, 6)")
+    return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, noise)
 
 
 def simulate(
@@ -392,6 +409,7 @@ def simulate(
     on_chunk: Callable[[np.ndarray], None] | None = None,
     chunk_steps: int | None = None,
     ref: dict[str, np.ndarray] | None = None,
+    noise: np.ndarray | None = None,
 ) -> SimResult:
     """Run one simulation.
 
@@ -411,6 +429,9 @@ def simulate(
     ref : dict, optional
         ``reference(config)`` if already computed, e.g. shared by the runs of a sweep
         that have the same :func:`reference_key`.
+    noise : ndarray, shape (n, 6), optional
+        The run's angle noise [rad] if already drawn, e.g. shared by the runs of a sweep
+        that have the same :func:`noise_key` (ignored when ``rng`` is given).
 
     Returns
     -------
@@ -427,7 +448,7 @@ def simulate(
     from dualarm.metrics import compute
 
     cfg = config if config is not None else Config()
-    prep = prepare(cfg, rng, ref)
+    prep = prepare(cfg, rng, ref, noise)
     n = prep.n
     out = np.empty((n, kernel.N_COLS))
     x, aux, cstate = prep.state()
@@ -455,8 +476,9 @@ def simulate(
         failure=failure,
     )
     res.metrics = compute(
-        res.data, cfg, status=res.status, reason=res.reason, fail_time=res.fail_time, failure=res.failure
-    )
+        res.data, cfg, status=res.status, reason=res.reason, fail_time=res.fail_time, failure=res.failure,
+        acc=aux[kernel.A_ACC : kernel.A_ACC + kernel.N_ACC],  # the step loop's pass over the rows it wrote
+    )  # fmt: skip
     return res
 
 

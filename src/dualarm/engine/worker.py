@@ -51,6 +51,35 @@ def _reference(cfg: Any) -> dict:
     return ref
 
 
+#: Bytes of sensor noise kept per process (a 5 s run's draw is 240 kB: 270 of them).
+NOISE_CACHE_BYTES = 64 << 20
+_noises: OrderedDict[tuple, Any] = OrderedDict()
+
+
+def _noise(cfg: Any) -> Any:
+    """The run's sensor noise, drawn once per :func:`dualarm.simulation.noise_key` (None: no noise).
+
+    Every controller, path and disturbance of a seed sees the same noise, so a grid's runs
+    of one seed share one draw: 0.4 ms of the 10 ms a run takes, measured.
+    """
+    from dualarm.simulation import _noise as draw
+    from dualarm.simulation import noise_key
+
+    if cfg.noise.sigma == 0.0:
+        return None
+    key = noise_key(cfg)
+    noise = _noises.get(key)
+    if noise is None:
+        noise = draw(cfg, key[2], None)
+        if noise.nbytes <= NOISE_CACHE_BYTES // 4:
+            _noises[key] = noise
+            while sum(a.nbytes for a in _noises.values()) > NOISE_CACHE_BYTES:
+                _noises.popitem(last=False)
+    else:
+        _noises.move_to_end(key)
+    return noise
+
+
 def warm() -> int:
     """Load the compiled kernel in this process (a worker's start-up); returns its pid.
 
@@ -86,7 +115,9 @@ def run_job(job: Job) -> tuple[Outcome, dict | None]:
     result = None
     try:
         try:
-            result = simulate(cfg, ref=_reference(cfg), on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps)
+            result = simulate(
+                cfg, ref=_reference(cfg), noise=_noise(cfg), on_chunk=sink.on_chunk, chunk_steps=sink.chunk_steps
+            )
             sink.finish(result)
             extra = {"command": job.command, "run_name": job.name, "study": job.study}
             if job.timeseries:

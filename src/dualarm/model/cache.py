@@ -62,7 +62,11 @@ def drop_if_stale(probe: Callable[..., Any], depends_on: Sequence[str | Path]) -
 
 #: The compiled functions a run calls, by module of the package (the others are inlined
 #: into them): what :func:`dualarm.simulation.kernel_cached` and :func:`index_current` check.
-COMPILED = {"kernel": ("run", "reference_joints"), "paths": ("_sample", "_geometry"), "metrics": ("_accumulate",)}
+COMPILED = {
+    "kernel": ("run", "reference_targets", "reference_joints"),
+    "paths": ("_sample", "_geometry"),
+    "metrics": ("_accumulate",),
+}
 
 
 def index_current(package: Path | None = None, compiled: dict[str, tuple[str, ...]] | None = None) -> bool:
