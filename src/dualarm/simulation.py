@@ -26,6 +26,7 @@ Column scheme of the result (one row per control step, ``t`` in seconds):
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -349,12 +350,23 @@ class Prepared:
     def n(self) -> int:
         return self.m_obj.shape[0]
 
-    @property
+    @functools.cached_property
     def k_after(self) -> int:
-        """First control instant at or after the first disturbance (n when there is none)."""
-        from dualarm.metrics import after_index
+        """First control instant at or after the first disturbance (n when there is none).
 
-        return after_index(np.arange(self.n) * self.cfg.sim.dt, self.cfg)  # the rows' times, k dt
+        The instant k is at ``k dt``, the product the kernel writes as the row's time (what
+        :func:`dualarm.metrics.after_index` finds in stored rows), found without building
+        the n times of a long run.
+        """
+        t_dist, dt, n = self.cfg.disturbance.start_time, self.cfg.sim.dt, self.n
+        if t_dist is None:
+            return n
+        k = max(0, min(n, math.ceil(t_dist / dt)))
+        while k > 0 and (k - 1) * dt >= t_dist:
+            k -= 1
+        while k < n and k * dt < t_dist:
+            k += 1
+        return k
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A fresh ``(x, aux, controller state)`` for a run from its start."""
