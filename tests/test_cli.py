@@ -268,6 +268,29 @@ def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path):
     assert cache.index_current(package, compiled) is False  # no index at all
 
 
+@pytest.mark.slow
+def test_after_one_run_on_an_empty_cache_the_kernel_counts_as_cached(tmp_path):
+    """A copy of the package with no numba cache (a fresh clone): one short run compiles the
+    kernel, and then both cache checks (numba's own, and the index read without numba) say
+    it is cached. A function in ``cache.COMPILED`` that no run compiles would never be
+    cached, so a fresh clone would say "compiling" for ever (it did, for ``metrics._accumulate``
+    once the step loop took over the metrics' sums). One compile of the kernel: ~20 s.
+    """
+    import dualarm
+
+    shutil.copytree(Path(dualarm.__file__).parent, tmp_path / "dualarm",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", "*_sha256"))  # fmt: skip
+    code = (
+        "import dualarm; from dualarm import simulation; from dualarm.model import cache; "
+        f"assert dualarm.__file__.startswith({str(tmp_path)!r}), dualarm.__file__; "
+        "assert not cache.index_current(); simulation.warm_up(); "
+        "assert simulation.kernel_cached() and cache.index_current()"
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+
+
 def test_a_large_sweep_is_planned_without_numba_and_a_bad_path_in_it_leaves_no_trace(tmp_path):
     """The engine's workers check the paths and run the jobs: the command's own process never
     loads numba (0.9 s saved: its import and the compiled reference). A path out of reach in

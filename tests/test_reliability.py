@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import random
 import re
-import resource
 import signal
 import socket
 import subprocess
@@ -142,14 +141,23 @@ def test_validation_of_a_very_long_run_stays_in_bounded_memory(tmp_path):
     study.write_text(
         "description: a long run\nsweeps:\n  long: sim.duration=36000 limits.max_run_memory_gb=100 timeseries=false\n"
     )
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = run(str(study), "--dry-run", "--out", str(tmp_path), cwd=tmp_path, script="dualarm-study")
-    after = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # [kB] the largest child so far
+    # The command runs under a small wrapper process whose only child it is, so the wrapper's
+    # RUSAGE_CHILDREN peak is the command's own (this test process's counts every earlier
+    # test's children too: a kernel compile in one of them passed 1 GB).
+    wrapper = (
+        "import resource, subprocess, sys; p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+        "print(p.stdout); print(p.stderr, file=sys.stderr); "
+        "print('MAXRSS', resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(p.returncode)"
+    )
+    cmd = [str(BIN / "dualarm-study"), str(study), "--dry-run", "--out", str(tmp_path)]
+    proc = subprocess.run([sys.executable, "-c", wrapper, *cmd], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "36,000,001" in proc.stdout or "1 runs" in proc.stdout
+    peak = int(re.search(r"MAXRSS (\d+)", proc.stdout).group(1))  # [kB]
     # Python, Hydra, numba and the compiled kernel take about 300 MB; the reference of 36 M steps
     # would take 8 GB. 1 GB bounds the first and rules out the second.
-    assert max(after, before) < 1_000_000, f"{max(after, before) / 1e3:.0f} MB"
+    assert 100_000 < peak < 1_000_000, f"{peak / 1e3:.0f} MB"
 
 
 def test_the_documented_rerun_default_is_the_schemas():
@@ -162,3 +170,83 @@ def test_the_documented_rerun_default_is_the_schemas():
         assert claims <= {default}, (str(doc.relative_to(root)), claims)
     yaml = (root / "conf" / "config.yaml").read_text()
     assert f"- rerun: {default}" in yaml
+
+
+def _sweep(out: Path, n: int) -> subprocess.Popen:
+    """A ``dualarm -m`` sweep of n short runs in its own process group (as a terminal runs it)."""
+    args = [str(BIN / "dualarm"), "-m", "controller=smc,pd", f"sim.seed=range(0,{n // 2})", "sim.duration=2",
+            "noise=encoder", "timeseries=false", "rerun=off", f"out_root={out}"]  # fmt: skip
+    return subprocess.Popen(args, cwd=out, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (Linux /proc)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if stat.read_text().rsplit(")", 1)[1].split()[1] == str(pid):
+                found.append(int(stat.parent.name))
+        except (OSError, IndexError):
+            pass
+    return found
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _ctrl_c(proc: subprocess.Popen, when, timeout: float = 120.0) -> tuple[str, str]:
+    """Wait until ``when()`` holds, then Ctrl-C: SIGINT to the sweep's whole process group."""
+    t0 = time.monotonic()
+    while not when() and proc.poll() is None and time.monotonic() - t0 < timeout:
+        time.sleep(0.01)
+    assert proc.poll() is None, "the sweep ended before the Ctrl-C"
+    os.killpg(proc.pid, signal.SIGINT)
+    return proc.communicate(timeout=timeout)
+
+
+def test_ctrl_c_during_a_sweep_finishes_the_runs_in_progress_and_the_rerun_does_the_rest(tmp_path):
+    """Ctrl-C (to the whole process group) once the first unit is written: the workers ignore
+    it, the command finishes the units in progress, says so in one line, prints a summary
+    that matches the table, and exits 130, with no traceback; the same command then runs
+    only the rest."""
+    parts = tmp_path / "runs" / ".parts"
+    proc = _sweep(tmp_path, 1200)
+    out, err = _ctrl_c(proc, lambda: parts.is_dir() and any(parts.iterdir()))
+    assert proc.returncode == 130, (out, err)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert "dualarm: stopping: finishing the" in err and "the same command resumes" in err
+    done = int(re.search(r": (\d+) simulated", out).group(1))
+    assert 0 < done < 1200 and f"{1200 - done} not run" in out
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(tmp_path / "runs" / "metrics.parquet").num_rows == done  # no run lost, none half-written
+    again = subprocess.run(proc.args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"({done} already complete)" in again.stdout and f"{1200 - done} simulated" in again.stdout
+    assert pq.read_table(tmp_path / "runs" / "metrics.parquet").num_rows == 1200
+
+
+def test_ctrl_c_before_the_first_run_exits_130_in_one_line(tmp_path):
+    """Ctrl-C while the command plans (its workers started, no run yet): one line, exit 130,
+    the workers gone, nothing in the results folder's table."""
+    proc = _sweep(tmp_path, 20000)  # 20,000 jobs: about 2 s of planning after the workers start
+    workers: list[int] = []
+
+    def started() -> bool:  # the two spawned workers (the other child is multiprocessing's resource tracker)
+        workers[:] = [p for p in _children(proc.pid) if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+        return len(workers) >= 2
+
+    _, err = _ctrl_c(proc, started)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[0] == "dualarm: interrupted" and "Traceback" not in err, err
+    assert not (tmp_path / "runs" / "metrics.parquet").exists()
+    t0 = time.monotonic()
+    while any(map(_alive, workers)) and time.monotonic() - t0 < 10:
+        time.sleep(0.05)
+    assert not any(map(_alive, workers)), "a worker outlived the command"

@@ -17,6 +17,7 @@ a diverged state) that the study did not expect to (:data:`~dualarm.engine.EXIT_
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -122,6 +123,21 @@ def _hold_servers() -> None:
             time.sleep(3600)
     except KeyboardInterrupt:
         print("dualarm: server stopped")
+
+
+def _stop_now(signum: int, frame: Any) -> None:
+    """Ctrl-C before a sweep's first run (importing, planning): stop now, exit status 130.
+
+    Nothing has run or been written; an interrupt inside Hydra's or OmegaConf's code could
+    otherwise surface as some other error. The prestarted workers (which ignore Ctrl-C)
+    are terminated first. :func:`_run_hydra_sweep` restores Python's handler before the sweep.
+    """
+    kill = getattr(sys.modules.get("dualarm.engine.execution"), "kill_prestarted", None)
+    if kill is not None:  # (a module still being imported has started no worker)
+        kill()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # one stop is enough
+    print("dualarm: interrupted", file=sys.stderr)
+    raise SystemExit(130)  # through the normal exit: multiprocessing cleans up its queues
 
 
 def _launcher(hydra_ovs: Sequence[str]) -> str:
@@ -264,7 +280,7 @@ def plan_command(overrides: Sequence[str], multirun: bool, prog: str = "dualarm"
 def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: str) -> int:
     """A Hydra multirun of ``argv``, summarised from the sweep's ledger; returns the exit status."""
     from dualarm.cli.app import launch, write_names
-    from dualarm.engine import Ledger, exit_code, finish_study, summary
+    from dualarm.engine import Ledger, drop_prestarted, exit_code, finish_study, summary
 
     study_dir = plan.study_dirs[0]
     logs = study_dir / LOGS_DIR
@@ -281,12 +297,14 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
             _prestart_writer([[f"rerun.mode={j.rerun.mode}"] for j in plan.jobs])
     t0 = time.perf_counter()
     interrupted = bad = False
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # from here Ctrl-C stops the sweep cleanly
     try:
         if launcher != "dualarm":
             plan.confirm()  # the sweeper and the engine confirm a plan for dualarm's launcher
         launch(argv)
     except KeyboardInterrupt:
         interrupted = True
+        drop_prestarted()  # workers not yet taken by the sweep (they ignore Ctrl-C)
     except (BadInput, ConfigError):
         bad = True
         raise
@@ -296,6 +314,12 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     finally:
         outcomes = ledger.outcomes()
         ledger.remove()
+        if interrupted:  # Ctrl-C before these runs started: not run (rather than "did not report")
+            from dualarm.engine import Outcome
+
+            seen = {o.name for o in outcomes}
+            outcomes += [Outcome(j.name, "", "not run", "interrupted (Ctrl-C)", 0.0, j.expect_failure)
+                         for j in plan.jobs if j.name not in seen]  # fmt: skip
         if bad:  # nothing ran: leave no trace (Hydra's log folder of this sweep, the folders made for it)
             _remove_new(logs, before, missing)  # and the study as it was: no merge, no clean-up
         else:
@@ -305,6 +329,8 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
             emit(f"results: {study_dir}")
     if interrupted:
         print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
+        global _interrupted
+        _interrupted = True
         return 130
     return exit_code(outcomes, len(plan))
 
@@ -357,6 +383,14 @@ def _hide_schema_groups() -> None:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """``dualarm``: one run, or a sweep with ``-m``; Hydra's flags (``--help``, ``--cfg``, ``--info``) work."""
+    try:
+        _main(argv)
+    finally:
+        if signal.getsignal(signal.SIGINT) is _stop_now:  # e.g. bad input before the sweep
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _main(argv: Sequence[str] | None) -> None:
     from hydra._internal.utils import get_args_parser
 
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -364,6 +398,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     informative = args.help or args.hydra_help or args.info or args.shell_completion
     custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
     if args.multirun and not (informative or custom or args.cfg):
+        signal.signal(signal.SIGINT, _stop_now)
         _early_prestart(args.overrides)
     from dualarm.cli.app import last_outcome, launch
 
@@ -412,6 +447,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     _hold_servers()
     global _quick_exit
     _quick_exit = _launcher(hydra_ovs) == "dualarm" and not any(j.rerun.mode == "serve" for j in plan.jobs)
+    _quick_exit = _quick_exit and not _interrupted  # after Ctrl-C: multiprocessing's own clean-up at exit
     raise SystemExit(code)
 
 
@@ -419,6 +455,8 @@ def main(argv: Sequence[str] | None = None) -> None:
 #: engine's workers are gone, no Rerun server): :func:`console_main` may then skip the
 #: interpreter's teardown.
 _quick_exit = False
+#: Set by :func:`_run_hydra_sweep` when Ctrl-C stopped the sweep.
+_interrupted = False
 
 
 def console_main() -> None:
@@ -437,6 +475,12 @@ def console_main() -> None:
         if not _quick_exit:
             raise
         code = exc.code
+    except KeyboardInterrupt:  # before the sweep started (importing, planning): nothing ran
+        from dualarm.engine.execution import drop_prestarted
+
+        drop_prestarted()
+        print("dualarm: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
     if not _quick_exit:
         return
     import logging

@@ -254,7 +254,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
     """The study's plan through :func:`dualarm.engine.execution` (Ray when ``hydra.launcher.backend=ray``)."""
-    from dualarm.engine import Progress, RayPool, execute, exit_code, summary
+    from dualarm.engine import Interrupted, Progress, RayPool, execute, exit_code, summary
 
     settings = dict(o.split("=", 1) for o in hydra_ovs if o.startswith("hydra.launcher."))
     workers = jobs
@@ -272,7 +272,9 @@ def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
     t0 = time.perf_counter()
     try:
         result = execute(plan, workers, pool=pool, progress=Progress(len(plan)), on_start=start)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Interrupted):  # what ran before Ctrl-C
+            print(summary(exc.result.outcomes, time.perf_counter() - t0), flush=True)
         print(f"{PROG}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
         return 130
     print(summary(result.outcomes, time.perf_counter() - t0), flush=True)

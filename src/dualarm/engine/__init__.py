@@ -21,6 +21,7 @@ Example::
 """
 
 from dualarm.engine.execution import (
+    Interrupted,
     LocalPool,
     RayPool,
     SweepResult,
@@ -37,6 +38,7 @@ from dualarm.engine.progress import EXIT_FAILED_RUNS, Outcome, Progress, exit_co
 __all__ = [
     "EXIT_FAILED_RUNS",
     "Estimate",
+    "Interrupted",
     "Job",
     "Ledger",
     "Limits",

@@ -19,9 +19,11 @@ Hydra launcher plugin, a study, a Monte Carlo sweep, a tuning trial):
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -67,6 +69,41 @@ class SweepResult:
     @property
     def simulated(self) -> int:
         return sum(o.done for o in self.outcomes)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C stopped :func:`execute`; ``result`` holds what it did before.
+
+    The runs of the units in progress were finished and written (a second Ctrl-C stops
+    them at once, their rows unwritten); the rest are ``not run``. A rerun of the same
+    sweep does only those.
+    """
+
+    def __init__(self, result: SweepResult) -> None:
+        super().__init__()
+        self.result = result
+
+
+@contextlib.contextmanager
+def _workers_ignore_sigint():
+    """Spawn worker processes inside this block: they start with Ctrl-C (SIGINT) ignored.
+
+    The terminal sends SIGINT to the whole process group; the command decides what a
+    Ctrl-C does (finish the units in progress, or stop the workers). A disposition of
+    SIG_IGN is inherited by a spawned process (a signal mask is not), so it is set here
+    while the processes start. SIGINT is blocked first, so a Ctrl-C in that moment stays
+    pending and reaches this process when the block ends, instead of being discarded.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, before)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 def complete_index(study_dir: Path) -> dict[str, dict[str, Any]]:
@@ -118,8 +155,9 @@ _queue: Any = None
 
 
 def _init_worker(queue: Any) -> None:
-    """Worker start-up: keep the progress queue and load the compiled kernel."""
+    """Worker start-up: ignore Ctrl-C (the command handles it), keep the progress queue, load the kernel."""
     global _queue
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _queue = queue
     from dualarm.engine.worker import warm
 
@@ -157,11 +195,15 @@ class LocalPool:
         self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(self.queue,))
 
     def start(self) -> LocalPool:
-        for _ in range(self.workers):
-            self.pool.submit(_ready)
+        with _workers_ignore_sigint():  # the pool spawns its processes in submit
+            for _ in range(self.workers):
+                self.pool.submit(_ready)
         return self
 
     def submit(self, jobs: list[Job]) -> Future:
+        if len(getattr(self.pool, "_processes", None) or ()) < self.workers:  # this submit may spawn one
+            with _workers_ignore_sigint():
+                return self.pool.submit(_unit_task, jobs)
         return self.pool.submit(_unit_task, jobs)
 
     def shutdown(self, now: bool = False) -> None:
@@ -185,6 +227,13 @@ def prestart(workers: int | None = None) -> None:
 def prestarted() -> bool:
     """Whether this process has prestarted workers waiting for the next :func:`execute`."""
     return _prestarted is not None
+
+
+def kill_prestarted() -> None:
+    """Terminate the prestarted workers' processes, taking no lock (from a signal handler, before exiting)."""
+    if _prestarted is not None:
+        for proc in list(getattr(_prestarted.pool, "_processes", {}).values()):
+            proc.terminate()
 
 
 def drop_prestarted() -> None:
@@ -306,7 +355,11 @@ def execute(
         One outcome per job, in the plan's order.
     """
     t0 = time.perf_counter()
-    plan.confirm()  # checks still running elsewhere: nothing runs before they pass
+    try:
+        plan.confirm()  # checks still running elsewhere: nothing runs before they pass
+    except KeyboardInterrupt:
+        drop_prestarted()
+        raise
     jobs = plan.jobs
     indexes = {d: complete_index(d) for d in plan.study_dirs}
     results: dict[int, Outcome] = {}
@@ -343,6 +396,7 @@ def execute(
     display.update([results[i] for i in sorted(results)])
     batches = units(todo_jobs, workers)
     index_of = {id(j): i for i, j in zip(todo, todo_jobs, strict=True)}
+    interrupted = False
     try:
         if workers == 1 and own:
             from dualarm.engine.worker import run_unit
@@ -354,9 +408,12 @@ def execute(
                     break
         else:
             if pool is None:
-                pool = _take_prestarted(workers) or LocalPool(workers)
+                pool = _take_prestarted(workers) or LocalPool(workers).start()
             _run_pool(pool, own, batches, index_of, results, display)
         _retry_claimed(jobs, results, display)
+    except KeyboardInterrupt:
+        interrupted = True
+        drop_prestarted()  # still waiting to be taken (e.g. the sweep runs in this process)
     finally:
         display.close()
         for study_dir in plan.study_dirs:
@@ -367,10 +424,14 @@ def execute(
             results[i] = Outcome(
                 jobs[i].name, o.run_dir, "skipped", f"the same run as job {j}", 0.0, o.expected, o.study_dir
             )
-    for i, job in enumerate(jobs):  # units never run (a full disk, a dead pool)
+    why = "interrupted (Ctrl-C) before it ran" if interrupted else "the sweep stopped before it"
+    for i, job in enumerate(jobs):  # units never run (Ctrl-C, a full disk, a dead pool)
         if i not in results:
-            results[i] = Outcome(job.name, "", "not run", "the sweep stopped before it", 0.0, job.expect_failure)
-    return SweepResult([results[i] for i in range(len(jobs))], time.perf_counter() - t0, workers)
+            results[i] = Outcome(job.name, "", "not run", why, 0.0, job.expect_failure, str(job.study_dir))
+    result = SweepResult([results[i] for i in range(len(jobs))], time.perf_counter() - t0, workers)
+    if interrupted:
+        raise Interrupted(result)
+    return result
 
 
 def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, results: dict, display: Progress) -> None:
@@ -388,25 +449,45 @@ def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, re
                 pending[pool.submit(b)] = b
             except BrokenProcessPool:  # a worker died before the sweep (e.g. a prestarted one, killed)
                 lost.append(b)
-        while pending:
-            done, _ = wait(pending, return_when="FIRST_COMPLETED")
-            for fut in done:
-                batch = pending.pop(fut)
-                try:
-                    outs = fut.result()
-                except BrokenProcessPool:
-                    lost.append(batch)
-                    continue
-                if pool.queue is None:
-                    display.update(outs)
-                for job, outcome in zip(batch, outs, strict=True):
-                    results[index_of[id(job)]] = outcome
-                if any(o.status == "not run" for o in outs):  # a full disk: submit nothing more
-                    for f in pending:
-                        f.cancel()
+
+        def collect(fut: Future, batch: list[Job]) -> list[Outcome]:
+            try:
+                outs = fut.result()
+            except BrokenProcessPool:
+                lost.append(batch)
+                return []
+            if pool.queue is None:
+                display.update(outs)
+            for job, outcome in zip(batch, outs, strict=True):
+                results[index_of[id(job)]] = outcome
+            return outs
+
+        try:
+            while pending:
+                done, _ = wait(pending, return_when="FIRST_COMPLETED")
+                for fut in done:
+                    outs = collect(fut, pending.pop(fut))
+                    if any(o.status == "not run" for o in outs):  # a full disk: submit nothing more
+                        for f in pending:
+                            f.cancel()
+        except KeyboardInterrupt:
+            if not own:  # e.g. Ray tasks: not ours to wait for
+                raise
+            running = {f: b for f, b in pending.items() if not f.cancel()}
+            if running:
+                display.note(
+                    f"dualarm: stopping: finishing the {sum(map(len, running.values()))} runs in progress "
+                    "(Ctrl-C again to stop at once)"
+                )
+            try:
+                for fut, batch in running.items():
+                    collect(fut, batch)
+            except KeyboardInterrupt:  # the second Ctrl-C: the units in progress leave no rows
+                pool.shutdown(now=True)
+            raise
         if lost and own:  # a worker died (killed, out of memory): its units again, in a fresh pool
             pool.shutdown()
-            pool = LocalPool(pool.workers)
+            pool = LocalPool(pool.workers).start()
             retry = {pool.submit(b): b for b in lost}
             for fut, batch in retry.items():
                 try:

@@ -169,6 +169,15 @@ class Progress:
             self.waiting = n
             self._draw()
 
+    def note(self, text: str) -> None:
+        """A line on the progress stream (stderr), clear of the live line."""
+        with self._lock:
+            if self.tty and self._shown:
+                self.stream.write("\r\x1b[2K")
+            self.stream.write(text + "\n")
+            self.stream.flush()
+            self._last = -math.inf if self.tty else self._last
+
     def _say(self, text: str) -> None:
         if self.tty and self._shown:
             self.stream.write("\r\x1b[2K")

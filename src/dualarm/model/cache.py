@@ -61,11 +61,13 @@ def drop_if_stale(probe: Callable[..., Any], depends_on: Sequence[str | Path]) -
 
 
 #: The compiled functions a run calls, by module of the package (the others are inlined
-#: into them): what :func:`dualarm.simulation.kernel_cached` and :func:`index_current` check.
+#: into them, or linked into them like ``kernel.accumulate_row``): what
+#: :func:`dualarm.simulation.kernel_cached` and :func:`index_current` check. The metrics'
+#: own pass (``metrics._accumulate``) is not among them: a run takes its sums from the step
+#: loop, and the pass compiles when metrics are computed from stored rows.
 COMPILED = {
     "kernel": ("run", "reference_targets", "reference_joints"),
     "paths": ("_sample", "_geometry"),
-    "metrics": ("_accumulate",),
 }
 
 

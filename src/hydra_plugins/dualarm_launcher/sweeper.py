@@ -27,10 +27,15 @@ class DualarmSweeper(BasicSweeper):
     """:class:`BasicSweeper` whose batch check is dualarm's plan (see the module docstring)."""
 
     def sweep(self, arguments: list[str]) -> Any:
-        from dualarm.engine import Ledger, Outcome
+        from dualarm.engine import Interrupted, Ledger, Outcome
 
-        returns = super().sweep(arguments)
         ledger = Ledger.from_env()
+        try:
+            returns = super().sweep(arguments)
+        except Interrupted as exc:  # Ctrl-C: what ran before it, for the summary
+            if ledger is not None:
+                ledger.record(exc.result.outcomes)
+            raise
         if ledger is not None:
             outcomes = [r.return_value for batch in returns for r in batch]
             ledger.record([o for o in outcomes if isinstance(o, Outcome)])
