@@ -389,3 +389,30 @@ def test_a_worker_draws_the_noise_of_a_seed_once(monkeypatch):
     assert not np.array_equal(seeds[0], first)
     assert len(worker._noises) == 4 and sum(a.nbytes for a in worker._noises.values()) <= worker.NOISE_CACHE_BYTES
     assert worker._noise(base.replace(noise={"sigma": 0.0})) is None  # no noise: zeros drawn by the run
+
+
+def test_a_run_marked_done_by_a_dead_process_whose_row_was_lost_runs_again(tmp_path):
+    """A killed sweep left its runs' claims marked done, but the part holding their rows is
+    damaged (or gone): the rerun must simulate them, not count them as complete (it did, and
+    only the second rerun filled them in). A done claim of a live process, or one whose row
+    a part holds, still means complete (the other tests of resume)."""
+    import subprocess
+
+    from dualarm import Config
+    from dualarm.engine import run_configs
+    from dualarm.io import HOST, PART_SUFFIX, config_hash
+    from dualarm.locations import CLAIMS_DIR, PARTS_DIR
+
+    cfgs = [Config().replace(sim={"duration": 0.05, "seed": s}) for s in range(3)]
+    gone = subprocess.Popen(["true"])
+    gone.wait()  # a pid no process has any more
+    (tmp_path / CLAIMS_DIR).mkdir()
+    for cfg in cfgs:
+        (tmp_path / CLAIMS_DIR / config_hash(cfg)).write_text(f"{HOST} {gone.pid} 0.0\ndone\n")
+    (tmp_path / PARTS_DIR).mkdir()
+    (tmp_path / PARTS_DIR / f"killed{PART_SUFFIX}").write_bytes(b"ARROW1\x00 damaged by hand")
+    result = run_configs(cfgs, tmp_path, timeseries=False)
+    assert [o.status for o in result.outcomes] == ["ok"] * 3, [(o.status, o.reason) for o in result.outcomes]
+    assert pq.read_table(tmp_path / METRICS).num_rows == 3
+    again = run_configs(cfgs, tmp_path, timeseries=False)
+    assert [o.status for o in again.outcomes] == ["skipped"] * 3  # and now they are complete

@@ -104,6 +104,20 @@ def acquire(study_dir: Path, run_id: str) -> tuple[Path | None, Owner | None, bo
     return None, who or Owner(HOST, -1), False
 
 
+def lost(who: Owner) -> bool:
+    """Whether a done claim's owner was a process of this host that is gone (its row should be in a part)."""
+    return who.done and who.host == HOST and not pid_alive(who.pid)
+
+
+def discard(study_dir: Path, run_id: str) -> None:
+    """Rename a run's claim away, as a takeover does (a dead process's done claim whose row was lost)."""
+    path = _path(study_dir, run_id)
+    try:
+        os.rename(path, path.with_name(f".{run_id}.dead.{secrets.token_hex(3)}"))
+    except FileNotFoundError:
+        pass
+
+
 def mark_done(path: Path | None) -> None:
     """Mark a claim this process holds as done (its run's row is written)."""
     if path is not None:

@@ -231,13 +231,18 @@ def run_unit(jobs: Sequence[Job], report: Callable[[list[Outcome]], None] | None
                 out(job, "not run", stopped)
                 continue
             claim, owner, took_over = claims.acquire(job.study_dir, job.run_id)
+            done = completed.setdefault(job.study_dir, Completed(job.study_dir))
+            if claim is None and owner is not None and claims.lost(owner) and done.row(job.run_id, True) is None:
+                # done by a process that is gone, yet no table or part holds the row (a part lost or
+                # damaged after it was written): the run is not complete, so run it again
+                claims.discard(job.study_dir, job.run_id)
+                claim, owner, took_over = claims.acquire(job.study_dir, job.run_id)
             if claim is None:
                 if owner is not None and owner.done and not job.force:
                     out(job, "skipped", f"completed by {owner}", str(job.run_dir))
                 else:
                     out(job, "claimed", f"being run by {owner}")
                 continue
-            done = completed.setdefault(job.study_dir, Completed(job.study_dir))
             if not job.force and is_complete(job, done.row(job.run_id, parts=took_over)):
                 claims.release(claim)
                 out(job, "skipped", "completed by another process", str(job.run_dir))
