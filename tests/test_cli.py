@@ -233,6 +233,23 @@ def test_cfg_job_help_and_info_behave_like_hydra(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # informative flags write nothing
 
 
+def test_cfg_job_of_a_sweep_shows_its_first_job_and_a_sweep_without_m_says_so(tmp_path):
+    """``--cfg job`` composes one job. With ``-m`` it shows the sweep's first job (it used to say
+    "add -m" to a command that had it); without ``-m`` a range sweep gets the same one line
+    as a comma sweep (it used to print a ``RangeSweep(...)`` repr)."""
+    proc = dualarm("-m", "--cfg", "job", "controller=pd,smc", "sim.seed=range(3,5)", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    cfg = yaml.safe_load(proc.stdout)
+    assert cfg["controller"]["kind"] == "pd" and cfg["sim"]["seed"] == 3
+    assert "first of the sweep's 4 jobs" in proc.stderr
+    for sweep in ("sim.seed=range(0,3)", "controller=smc,pd"):
+        bad = dualarm("--cfg", "job", sweep, cwd=tmp_path)
+        assert bad.returncode == 2 and bad.stderr.strip() == (
+            f"dualarm: error: {sweep}: a sweep needs -m (--multirun); to give a list, write key=[a,b]"
+        ), bad.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_the_kernel_cache_check_reads_numbas_index_without_numba(tmp_path):
     """``dualarm -m`` decides whether the workers have the kernel cached from numba's index files alone.
 
@@ -357,3 +374,16 @@ def test_a_sweep_reports_every_run_and_its_status_to_a_reader_that_stops_early(t
                           timeout=300)  # fmt: skip
     assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
     assert pq.read_table(tmp_path / "runs" / METRICS).num_rows == 30
+
+
+def test_a_sweep_whose_output_cannot_be_written_still_runs_and_says_so(tmp_path):
+    """``dualarm -m ... > /dev/full`` (every write to stdout fails with ENOSPC): no traceback, one
+    line on stderr, every run in the table, the sweep's own exit status. It used to end in an
+    ``OSError`` traceback at the first line, with no run done."""
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([str(BIN / "dualarm"), "-m", "sim.seed=range(0,6)", *TINY.split(), "rerun=off",
+                               f"out_root={tmp_path}"], cwd=tmp_path, stdout=full, stderr=subprocess.PIPE, text=True,
+                              timeout=300)  # fmt: skip
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert proc.stderr.count("standard output cannot be written (No space left on device)") == 1, proc.stderr
+    assert pq.read_table(tmp_path / "runs" / METRICS).num_rows == 6

@@ -338,16 +338,20 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
 def emit(line: str) -> None:
     """Print one line of the command's output now.
 
-    A reader that went away (``dualarm -m ... | head -3``) ends the output, not the
-    command: stdout goes to /dev/null from then on, and the command finishes its work and
-    exits with its own status.
+    A reader that went away (``dualarm -m ... | head -3``), or an output that cannot be
+    written (``> /dev/full``), ends the output, not the command: stdout goes to /dev/null
+    from then on (said once on stderr, unless the reader just went away), and the command
+    finishes its work and exits with its own status.
     """
     try:
         print(line, flush=True)
-    except BrokenPipeError:
+    except OSError as exc:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         os.close(devnull)
+        if not isinstance(exc, BrokenPipeError):
+            print(f"dualarm: standard output cannot be written ({exc.strerror or exc}); the sweep goes on without it",
+                  file=sys.stderr)  # fmt: skip
 
 
 def _remove_new(folder: Path, before: set[Path], made: Sequence[Path]) -> None:
@@ -408,9 +412,16 @@ def _main(argv: Sequence[str] | None) -> None:
                 from dualarm.cli.compose import planner, split_hydra
 
                 hydra_ovs, task = split_hydra(args.overrides)
-                planner().resolve(task, hydra_ovs)  # composition errors as one line; values are not run
+                pl = planner()
+                jobs = pl.expand(task, args.multirun)  # a sweep without -m: one line saying so
+                pl.resolve(jobs[0], hydra_ovs)  # composition errors as one line; values are not run
             except (BadInput, ConfigError) as exc:
                 fail(str(exc))
+            if args.multirun:  # Hydra's --cfg composes one job: show the sweep's first
+                print(f"dualarm: --cfg with -m shows the first of the sweep's {len(jobs)} jobs", file=sys.stderr)
+                overrides = set(args.overrides)
+                argv = [a for a in argv if a not in ("-m", "--multirun") and a not in overrides]
+                argv += [*hydra_ovs, *jobs[0]]
         if args.help:
             _hide_schema_groups()
         launch(argv)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import sys
 import threading
 import time
@@ -182,8 +183,11 @@ class Progress:
         if self.tty and self._shown:
             self.stream.write("\r\x1b[2K")
             self.stream.flush()
-        self.out.write(text + "\n")
-        self.out.flush()
+        try:
+            self.out.write(text + "\n")
+            self.out.flush()
+        except OSError:  # a reader gone, a full device: the sweep goes on (the command says so)
+            self.out = open(os.devnull, "w")  # kept for the rest of the sweep
         self._last = -math.inf if self.tty else self._last
 
     def close(self) -> None:

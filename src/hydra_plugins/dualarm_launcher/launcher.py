@@ -41,6 +41,7 @@ class DualarmLauncher(Launcher):
         self.task_function = task_function
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
+        from dualarm.cli import emit
         from dualarm.cli.compose import cached_plan, planner, remember_plan
         from dualarm.cli.errors import BadInput
         from dualarm.config import ConfigError
@@ -62,7 +63,7 @@ class DualarmLauncher(Launcher):
             left = est.seconds * todo / max(1, len(plan)) / max(1, n_workers)
             skip = f" ({done} already complete)" if done else ""
             on = f"{n_workers} worker{'s' if n_workers > 1 else ''}" + (" (Ray)" if pool is not None else "")
-            print(f"dualarm: {todo} runs to do{skip} on {on}, about {_duration(left)} -> {where}", flush=True)
+            emit(f"dualarm: {todo} runs to do{skip} on {on}, about {_duration(left)} -> {where}")
 
         try:
             plan.confirm()  # confirmed by dualarm's sweeper; here when another sweeper ran
