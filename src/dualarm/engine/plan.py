@@ -28,12 +28,13 @@ from dualarm.sinks import RerunConfig
 
 #: Longest run folder name [bytes]: readable, and far below the 255 of most file systems.
 MAX_NAME_BYTES = 120
-#: Bytes per row of a run's time series in memory (96 float64 columns) and the kernel's
-#: own arrays per step (references, noise, disturbances: about 40 more values).
-ROW_BYTES = 96 * 8
+#: Bytes per row of a run's time series in memory (104 float64 columns, ``kernel.N_COLS``)
+#: and the kernel's own arrays per step (references, noise, disturbances: about 40 more values).
+ROW_BYTES = 104 * 8
 WORK_BYTES_PER_STEP = 40 * 8
-#: On-disk size of a time-series row (Parquet, snappy; measured on the default run: 3.4 MB
-#: for 5001 rows) and of a saved recording per step (about 1.7 MB for 5001 steps).
+#: On-disk size of a time-series row (Parquet with byte-stream-split and LZ4, ``io.TIMESERIES_WRITE``;
+#: measured on 5 s runs: 495 bytes a row without noise, 563 with encoder noise; the 1,008-run grid
+#: of bench_sweep.py wrote 2.74 GB) and of a saved recording per step (about 1.7 MB for 5001 steps).
 DISK_BYTES_PER_ROW = 550
 RRD_BYTES_PER_STEP = 340
 #: Wall time per control step of the compiled kernel per RK4 substep pair, and per run
