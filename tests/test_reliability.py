@@ -250,3 +250,26 @@ def test_ctrl_c_before_the_first_run_exits_130_in_one_line(tmp_path):
     while any(map(_alive, workers)) and time.monotonic() - t0 < 10:
         time.sleep(0.05)
     assert not any(map(_alive, workers)), "a worker outlived the command"
+
+
+@pytest.mark.parametrize("moment", ["starting", "running"])
+def test_workers_end_when_the_command_is_killed(tmp_path, moment):
+    """SIGKILL to the command alone (its workers get no signal): they end by themselves, while
+    still starting or in the middle of a unit. They used to wait for ever on the pool's queue,
+    whose pipe they hold open themselves (the next sweep then runs their unfinished jobs)."""
+    parts = tmp_path / "runs" / ".parts"
+    proc = _sweep(tmp_path, 1200)
+    workers: list[int] = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120:
+        workers = [p for p in _children(proc.pid) if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+        if len(workers) >= 2 and (moment == "starting" or (parts.is_dir() and any(parts.iterdir()))):
+            break
+        time.sleep(0.01)
+    assert len(workers) >= 2 and proc.poll() is None
+    proc.kill()
+    proc.communicate(timeout=60)
+    t0 = time.monotonic()
+    while any(map(_alive, workers)) and time.monotonic() - t0 < 15:  # the start-up of a worker, then 0.5 s polls
+        time.sleep(0.1)
+    assert not any(map(_alive, workers)), "a worker outlived the command"

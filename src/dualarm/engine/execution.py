@@ -154,10 +154,32 @@ def units(jobs: Sequence[Job], workers: int) -> list[list[Job]]:
 _queue: Any = None
 
 
-def _init_worker(queue: Any) -> None:
-    """Worker start-up: ignore Ctrl-C (the command handles it), keep the progress queue, load the kernel."""
+#: How often a worker checks that the command that started it is still there [s].
+PARENT_POLL = 0.5
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker once its parent is gone (killed, say, with SIGKILL).
+
+    A worker blocks on the pool's queue, whose pipe it holds open itself, so it would never
+    see the parent go: it would wait for ever. Its unit's rows were not written and its
+    claims name a dead process, so the next sweep runs those jobs again.
+    """
+    while True:
+        time.sleep(PARENT_POLL)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _init_worker(queue: Any, parent: int) -> None:
+    """Worker start-up: ignore Ctrl-C (the command handles it), end with the parent, load the kernel.
+
+    ``parent`` is the command's pid, passed in: a parent killed while this worker was still
+    starting is already gone here, and ``os.getppid()`` would name its adopter.
+    """
     global _queue
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True, name="parent-watch").start()
     _queue = queue
     from dualarm.engine.worker import warm
 
@@ -192,7 +214,9 @@ class LocalPool:
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         self.queue = ctx.Queue()
         self.workers = workers
-        self.pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(self.queue,))
+        self.pool = ProcessPoolExecutor(
+            workers, mp_context=ctx, initializer=_init_worker, initargs=(self.queue, os.getpid())
+        )
 
     def start(self) -> LocalPool:
         with _workers_ignore_sigint():  # the pool spawns its processes in submit
