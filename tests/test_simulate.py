@@ -253,3 +253,29 @@ def test_the_loop_finds_the_window_after_a_disturbance_where_the_stored_rows_do(
     cfg = Config().replace(disturbance={"name": "payload_step", "payload_step_weight": 1.0, "payload_step_time": start})
     prep = prepare(cfg)
     assert prep.k_after == after_index(np.arange(prep.n) * cfg.sim.dt, cfg)
+
+
+def test_noise_given_to_simulate_is_checked() -> None:
+    """``simulate(noise=...)``: the draw a sweep shares must fit the run. A wrong shape, complex
+    or text values, NaN, or noise for a run whose config has none (its record would say an
+    ideal sensor) are refused in one line; a list or float32 array is converted once (not a
+    new compile of the loop); and the default draw passed explicitly gives the same run."""
+    from dualarm.simulation import _noise, n_steps
+
+    cfg = Config().replace(noise={"sigma": 1e-4}, sim={"duration": 0.05})
+    n = n_steps(cfg)
+    for bad, says in [
+        (np.zeros((n, 5)), "shape"),
+        (np.zeros((n, 6), complex), "real numbers"),
+        (np.full((n, 6), "x"), "real numbers"),
+        (np.full((n, 6), np.nan), "NaN"),
+    ]:
+        with pytest.raises(ValueError, match=says):
+            simulate(cfg, noise=bad)
+    with pytest.raises(ValueError, match="noise.sigma = 0"):
+        simulate(Config().replace(sim={"duration": 0.05}), noise=np.zeros((n, 6)))
+    draw = _noise(cfg, n, None)
+    base = simulate(cfg)
+    assert np.array_equal(simulate(cfg, noise=draw).data, base.data)
+    assert np.array_equal(simulate(cfg, noise=draw.astype(np.float32).astype(np.float64).tolist()).data,
+                          simulate(cfg, noise=draw.astype(np.float32)).data)  # fmt: skip

@@ -299,6 +299,28 @@ def noise_key(cfg: Config) -> tuple:
     return (cfg.sim.seed, cfg.noise.sigma, n_steps(cfg))
 
 
+def _given_noise(cfg: Config, noise: Any, n: int) -> np.ndarray:
+    """A caller's noise for the run, checked: (n, 6) finite reals, with noise in the run's config.
+
+    Returned as float64 in C order, what the compiled loop takes (anything else would
+    compile the loop again for its type).
+    """
+    if cfg.noise.sigma == 0.0:
+        raise ValueError(
+            "noise was given but the run's config has none (noise.sigma = 0): the config would not "
+            "describe the data; set noise.sigma, or do not pass noise"
+        )
+    arr = np.asarray(noise)
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(f"noise must be real numbers [rad], got an array of {arr.dtype}")
+    if arr.shape != (n, 6):
+        raise ValueError(f"noise has shape {arr.shape}; this run needs ({n}, 6)")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if not np.isfinite(arr).all():
+        raise ValueError("noise holds NaN or infinite values")
+    return arr
+
+
 def _noise(cfg: Config, n: int, rng: np.random.Generator | None) -> np.ndarray:
     """Angle noise [rad], shape (n, 6): the same sequence for every controller of a seed."""
     if cfg.noise.sigma == 0.0:
@@ -410,8 +432,8 @@ def prepare(
     m_obj, fext = _disturbances(cfg, t)
     if noise is None or rng is not None:
         noise = _noise(cfg, n, rng)
-    elif noise.shape != (n, 6):
-        raise ValueError(f"noise has shape {noise.shape}; this run needs ({n}, 6)")
+    else:
+        noise = _given_noise(cfg, noise, n)
     return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, noise)
 
 

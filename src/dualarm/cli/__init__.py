@@ -314,7 +314,7 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     finally:
         outcomes = ledger.outcomes()
         ledger.remove()
-        if interrupted:  # Ctrl-C before these runs started: not run (rather than "did not report")
+        if interrupted and launcher == "dualarm":  # the engine reported what ran: the rest did not run
             from dualarm.engine import Outcome
 
             seen = {o.name for o in outcomes}
@@ -328,6 +328,7 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
             emit(summary(outcomes, time.perf_counter() - t0, len(plan)))
             emit(f"results: {study_dir}")
     if interrupted:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the exit itself is not interrupted (status 130, not -2)
         print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
         global _interrupted
         _interrupted = True
@@ -479,6 +480,7 @@ def console_main() -> None:
     the command flushes its output and logging and ends with :func:`os._exit`. Any other
     command (one run, ``--help``, another launcher) exits normally.
     """
+    _one_blas_thread()
     try:
         main()
         code: Any = 0
@@ -505,32 +507,58 @@ def console_main() -> None:
     os._exit(code if isinstance(code, int) else (0 if code is None else 1))
 
 
+def _one_blas_thread() -> None:
+    """Keep numpy's OpenBLAS to this thread in a command's process (set before numpy loads).
+
+    The command plans and writes; its workers compute. While it spawns them it ignores
+    SIGINT with the signal blocked in this thread (:mod:`dualarm.engine.execution`), and the
+    kernel hands a Ctrl-C to any thread that does not block it: OpenBLAS's idle threads would
+    take it, and it would be lost. (pyarrow's jemalloc thread blocks every signal.)
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+
+def _interruptible(prog: str, run: Any) -> None:
+    """Run a command's main; a Ctrl-C that its own handling does not catch (while it plans, or
+    builds a report) ends it with one line and exit status 130, not a traceback."""
+    _one_blas_thread()
+    try:
+        run()
+    except KeyboardInterrupt:
+        from dualarm.engine.execution import drop_prestarted
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the exit itself is not interrupted
+        drop_prestarted()
+        print(f"{prog}: interrupted; the same command resumes (complete runs are kept)", file=sys.stderr)
+        raise SystemExit(130) from None
+
+
 def study_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-study NAME``: run every block of a named study through the engine, then report it."""
     from dualarm.cli.study import main as study
 
-    study(argv)
+    _interruptible("dualarm-study", lambda: study(argv))
 
 
 def tune_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-tune PRESET --trials N``: tune a controller's gains with Optuna (see :mod:`dualarm.tune`)."""
     from dualarm.tune import main as tune
 
-    tune(argv)
+    _interruptible("dualarm-tune", lambda: tune(argv))
 
 
 def compare_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-compare RUN RUN ... -o compare.rrd``: runs overlaid in one Rerun recording."""
     from dualarm.sinks.compare import main as compare
 
-    compare(argv)
+    _interruptible("dualarm-compare", lambda: compare(argv))
 
 
 def report_main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-report RESULTS_DIR``: build the report of a results folder (see :mod:`dualarm.report`)."""
     from dualarm.report.cli import main as report
 
-    raise SystemExit(report(argv))
+    _interruptible("dualarm-report", lambda: sys.exit(report(argv)))
 
 
 __all__ += ["BadInput", "check_writable", "describe", "plan_command", "prepare_kernel"]

@@ -90,9 +90,10 @@ def _workers_ignore_sigint():
 
     The terminal sends SIGINT to the whole process group; the command decides what a
     Ctrl-C does (finish the units in progress, or stop the workers). A disposition of
-    SIG_IGN is inherited by a spawned process (a signal mask is not), so it is set here
-    while the processes start. SIGINT is blocked first, so a Ctrl-C in that moment stays
-    pending and reaches this process when the block ends, instead of being discarded.
+    SIG_IGN is inherited by a spawned process, so it is set here while the processes start.
+    SIGINT is blocked in this thread first, so a Ctrl-C in that moment stays pending and
+    reaches the command when the block ends; one that the kernel hands to another thread
+    of this process (numpy's OpenBLAS threads) is lost in those few milliseconds.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -474,7 +475,10 @@ def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, re
             except BrokenProcessPool:  # a worker died before the sweep (e.g. a prestarted one, killed)
                 lost.append(b)
 
+        collected: set[Future] = set()
+
         def collect(fut: Future, batch: list[Job]) -> list[Outcome]:
+            collected.add(fut)
             try:
                 outs = fut.result()
             except BrokenProcessPool:
@@ -497,17 +501,20 @@ def _run_pool(pool: Any, own: bool, batches: list[list[Job]], index_of: dict, re
         except KeyboardInterrupt:
             if not own:  # e.g. Ray tasks: not ours to wait for
                 raise
-            running = {f: b for f, b in pending.items() if not f.cancel()}
+            running = {f: b for f, b in pending.items() if not f.cancel()}  # started, or queued to a worker
             if running:
                 display.note(
-                    f"dualarm: stopping: finishing the {sum(map(len, running.values()))} runs in progress "
-                    "(Ctrl-C again to stop at once)"
+                    f"dualarm: stopping: finishing the {sum(map(len, running.values()))} runs started or queued "
+                    "to the workers (Ctrl-C again to stop at once)"
                 )
             try:
                 for fut, batch in running.items():
                     collect(fut, batch)
             except KeyboardInterrupt:  # the second Ctrl-C: the units in progress leave no rows
                 pool.shutdown(now=True)
+                for fut, batch in running.items():  # those that finished before it are written: count them
+                    if fut not in collected and fut.done() and not fut.cancelled():
+                        collect(fut, batch)
             raise
         if lost and own:  # a worker died (killed, out of memory): its units again, in a fresh pool
             pool.shutdown()
