@@ -44,7 +44,7 @@ import numpy as np
 from numba import njit
 
 from dualarm.model import arm as _arm_module
-from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _jdot_qd, _mass, _solve_m, _trig
+from dualarm.model.arm import FASTMATH, _cmul, _fk, _grav, _jac, _jdot_qd, _mass, _solve_m, _with_sum
 from dualarm.model.cache import drop_if_stale
 
 
@@ -99,7 +99,7 @@ K_FT2 = 8  # squared tangential force |F_t|^2 applied (on or inside the cone) [N
 N_TG = 12
 
 # Largest joint-angle increment [rad] (from a control instant to an RK4 stage) taken by
-#: angle addition in :func:`_rotate`; the series' truncation error is below 1e-17 there.
+# angle addition in :func:`_rotate`; the series' truncation error is below 1e-17 there.
 ROT_MAX = 0.02
 
 
@@ -328,19 +328,14 @@ def _kin(P, W, x, kc, tg):
     that starts from x.
     """
     mu = W[W_MU]
+    _trig_all(x, tg)
     for arm in range(2):
         i = 3 * arm
         o = KC * arm
         w1 = x[6 + i]
         w2 = x[7 + i]
         w3 = x[8 + i]
-        s1, c1, s2, c2, s3, c3, s23, c23 = _trig(x[i], x[i + 1], x[i + 2])
-        tg[2 * i] = s1
-        tg[2 * i + 1] = c1
-        tg[2 * i + 2] = s2
-        tg[2 * i + 3] = c2
-        tg[2 * i + 4] = s3
-        tg[2 * i + 5] = c3
+        s1, c1, s2, c2, s3, c3, s23, c23 = _arm_trig(tg, i)
         px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
         j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
         px += W[W_BX1 + arm]
@@ -378,6 +373,12 @@ def _trig_all(x, tg):
     for j in range(6):
         tg[2 * j] = math.sin(x[j])
         tg[2 * j + 1] = math.cos(x[j])
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _arm_trig(tg, i):
+    """(s1, c1, s2, c2, s3, c3, s23, c23) of the arm whose joints start at ``i``, from ``tg``."""
+    return _with_sum(tg[2 * i], tg[2 * i + 1], tg[2 * i + 2], tg[2 * i + 3], tg[2 * i + 4], tg[2 * i + 5])
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
@@ -431,14 +432,7 @@ def _deriv(P, W, x, tg, tau, m_obj, fext, dx, aux, slide):
         w1 = x[6 + i]
         w2 = x[7 + i]
         w3 = x[8 + i]
-        s1 = tg[2 * i]
-        c1 = tg[2 * i + 1]
-        s2 = tg[2 * i + 2]
-        c2 = tg[2 * i + 3]
-        s3 = tg[2 * i + 4]
-        c3 = tg[2 * i + 5]
-        s23 = s2 * c3 + c2 * s3
-        c23 = c2 * c3 - s2 * s3
+        s1, c1, s2, c2, s3, c3, s23, c23 = _arm_trig(tg, i)
         px, py, pz = _fk(P, s1, c1, s2, c2, s23, c23)
         j00, j01, j02, j10, j11, j12, j20, j21, j22 = _jac(P, s1, c1, s2, c2, s23, c23)
         vx = j00 * w1 + j01 * w2 + j02 * w3
@@ -666,9 +660,9 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
     k4s = np.empty(nx)
     xt = np.empty(nx)
     kc = np.empty(2 * KC)
-    tg0 = np.empty(N_TG)  # sines and cosines of the joint angles at the substep's start
+    tgs = np.empty(N_TG)  # sines and cosines of the joint angles at the control instant
+    tg0 = np.empty(N_TG)  # ... at a later substep's start
     tg = np.empty(N_TG)
-    tgs = np.empty(N_TG)
     xs = np.empty(6)
     tau = np.zeros(6)
     sv = np.zeros(6)
@@ -683,7 +677,7 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
     contact = W[W_CONTACT] != 0.0
     for k in range(k0, k1):
         t = k * dt
-        _kin(P, W, x, kc, tg0)
+        _kin(P, W, x, kc, tgs)
         if k > 0:
             # state at the end of the previous period: check finiteness, the grasp, the slip
             for j in range(nx):
@@ -770,12 +764,12 @@ def run(P, Ph, W, law, G, cstate, ff, S, x, aux, k0, k1, qref, qdref, qddref, ee
         # from there to a later substep's start by angle addition
         for j in range(6):
             xs[j] = x[j]
-        for j in range(N_TG):
-            tgs[j] = tg0[j]
         for sub in range(nsub):
+            start = tgs
             if sub > 0:
                 _rotate(xs, tgs, x, tg0)
-            d1, d2 = _rk4(P, W, x, tg0, tau, m_obj[k], fe, h, aux, k1s, k2s, k3s, k4s, xt, tg)
+                start = tg0
+            d1, d2 = _rk4(P, W, x, start, tau, m_obj[k], fe, h, aux, k1s, k2s, k3s, k4s, xt, tg)
             if contact and sub > 0 and (d1 <= 0.0 or d2 <= 0.0 or d1 + d2 >= W[W_LEN]):
                 # the grasp was lost at the start of this substep
                 code = LOST_CONTACT_1 if d1 <= 0.0 else (LOST_CONTACT_2 if d2 <= 0.0 else CROSSED)

@@ -73,15 +73,13 @@ def arm_params(arm: ArmConfig, gravity: float = 9.81, mass_scale: float = 1.0) -
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
 def _trig(q1, q2, q3):
-    s1 = math.sin(q1)
-    c1 = math.cos(q1)
-    s2 = math.sin(q2)
-    c2 = math.cos(q2)
-    s3 = math.sin(q3)
-    c3 = math.cos(q3)
-    s23 = s2 * c3 + c2 * s3
-    c23 = c2 * c3 - s2 * s3
-    return s1, c1, s2, c2, s3, c3, s23, c23
+    return _with_sum(math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2), math.sin(q3), math.cos(q3))
+
+
+@njit(cache=True, inline="always", fastmath=FASTMATH)
+def _with_sum(s1, c1, s2, c2, s3, c3):
+    """The joints' sines and cosines with sin and cos of q2 + q3 (by angle addition) appended."""
+    return s1, c1, s2, c2, s3, c3, s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
 
 
 @njit(cache=True, inline="always", fastmath=FASTMATH)
