@@ -244,9 +244,9 @@ def test_metrics_summed_in_the_step_loop_equal_the_pass_over_the_stored_rows(ove
 
 @pytest.mark.parametrize("start", [2.3, 0.0, 0.0015, 1e-3 * 2300, 4.9995, 7.0])
 def test_the_loop_finds_the_window_after_a_disturbance_where_the_stored_rows_do(start: float) -> None:
-    """``Prepared.k_after`` (by arithmetic on k dt, for the step loop's sums) against
-    ``metrics.after_index`` on the rows' times k dt (what a pass over stored rows uses):
-    the same index, including a start on an instant, between two, at 0 and after the run."""
+    """``Prepared.k_after`` (for the step loop's sums) against ``metrics.after_index`` on the
+    rows' times k dt (what a pass over stored rows uses): the same index, including a start
+    on an instant, between two, at 0 and after the run."""
     from dualarm.metrics import after_index
     from dualarm.simulation import prepare
 

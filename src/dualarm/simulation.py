@@ -26,7 +26,6 @@ Column scheme of the result (one row per control step, ``t`` in seconds):
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -358,6 +357,9 @@ class Prepared:
         External force on the object [N] over each control period.
     noise : ndarray, shape (n, 6)
         Angle noise [rad] at each control instant.
+    k_after : int
+        First control instant at or after the first disturbance (n when there is none),
+        for the metrics the step loop sums (:func:`dualarm.metrics.after_index`).
     """
 
     cfg: Config
@@ -367,28 +369,11 @@ class Prepared:
     m_obj: np.ndarray
     fext: np.ndarray
     noise: np.ndarray
+    k_after: int
 
     @property
     def n(self) -> int:
         return self.m_obj.shape[0]
-
-    @functools.cached_property
-    def k_after(self) -> int:
-        """First control instant at or after the first disturbance (n when there is none).
-
-        The instant k is at ``k dt``, the product the kernel writes as the row's time (what
-        :func:`dualarm.metrics.after_index` finds in stored rows), found without building
-        the n times of a long run.
-        """
-        t_dist, dt, n = self.cfg.disturbance.start_time, self.cfg.sim.dt, self.n
-        if t_dist is None:
-            return n
-        k = max(0, min(n, math.ceil(t_dist / dt)))
-        while k > 0 and (k - 1) * dt >= t_dist:
-            k -= 1
-        while k < n and k * dt < t_dist:
-            k += 1
-        return k
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """A fresh ``(x, aux, controller state)`` for a run from its start."""
@@ -434,7 +419,10 @@ def prepare(
         noise = _noise(cfg, n, rng)
     else:
         noise = _given_noise(cfg, noise, n)
-    return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, noise)
+    from dualarm.metrics import after_index
+
+    k_after = after_index(t, cfg)  # on the rows' times, k dt, as a pass over stored rows finds it
+    return Prepared(cfg, ref, _pack(cfg), _initial_state(cfg, ref), m_obj, fext, noise, k_after)
 
 
 def simulate(
