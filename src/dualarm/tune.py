@@ -391,7 +391,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """``dualarm-tune PRESET [--trials N] [--out DIR] [--jobs N] [--batch N] [--write-preset] [--no-validate]``."""
     import argparse
 
-    from dualarm.cli.errors import BadInput, fail
+    from dualarm.cli.errors import EXIT_INTERRUPTED, BadInput, fail
     from dualarm.locations import CONF_DIR
 
     prog = "dualarm-tune"
@@ -430,7 +430,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         fail(str(exc), prog=prog)
     except KeyboardInterrupt:
         print(f"{prog}: interrupted; the same command resumes (finished trials are kept)", file=sys.stderr)
-        raise SystemExit(130) from None
+        raise SystemExit(EXIT_INTERRUPTED) from None
     if result.best is None:
         print(f"{prog}: no trial kept the object in every training run; nothing chosen", file=sys.stderr)
         raise SystemExit(3)

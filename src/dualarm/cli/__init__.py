@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from dualarm.cli.errors import EXIT_BAD_INPUT, BadInput, describe, fail
+from dualarm.cli.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, BadInput, describe, fail
 from dualarm.config import ConfigError
 from dualarm.locations import CONF_DIR, EXPERIMENTS_DIR, LOGS_DIR
 
@@ -137,7 +137,7 @@ def _stop_now(signum: int, frame: Any) -> None:
         kill()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # one stop is enough
     print("dualarm: interrupted", file=sys.stderr)
-    raise SystemExit(130)  # through the normal exit: multiprocessing cleans up its queues
+    raise SystemExit(EXIT_INTERRUPTED)  # through the normal exit: multiprocessing cleans up its queues
 
 
 def _launcher(hydra_ovs: Sequence[str]) -> str:
@@ -330,9 +330,7 @@ def _run_hydra_sweep(argv: Sequence[str], plan, hydra_ovs: Sequence[str], prog: 
     if interrupted:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the exit itself is not interrupted (status 130, not -2)
         print(f"{prog}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
-        global _interrupted
-        _interrupted = True
-        return 130
+        return EXIT_INTERRUPTED
     return exit_code(outcomes, len(plan))
 
 
@@ -459,7 +457,7 @@ def _main(argv: Sequence[str] | None) -> None:
     _hold_servers()
     global _quick_exit
     _quick_exit = _launcher(hydra_ovs) == "dualarm" and not any(j.rerun.mode == "serve" for j in plan.jobs)
-    _quick_exit = _quick_exit and not _interrupted  # after Ctrl-C: multiprocessing's own clean-up at exit
+    _quick_exit = _quick_exit and code != EXIT_INTERRUPTED  # after Ctrl-C: multiprocessing's own clean-up at exit
     raise SystemExit(code)
 
 
@@ -467,8 +465,6 @@ def _main(argv: Sequence[str] | None) -> None:
 #: engine's workers are gone, no Rerun server): :func:`console_main` may then skip the
 #: interpreter's teardown.
 _quick_exit = False
-#: Set by :func:`_run_hydra_sweep` when Ctrl-C stopped the sweep.
-_interrupted = False
 
 
 def console_main() -> None:
@@ -480,20 +476,13 @@ def console_main() -> None:
     the command flushes its output and logging and ends with :func:`os._exit`. Any other
     command (one run, ``--help``, another launcher) exits normally.
     """
-    _one_blas_thread()
     try:
-        main()
+        _interruptible("dualarm", main, "interrupted")  # a Ctrl-C before the sweep: nothing ran
         code: Any = 0
     except SystemExit as exc:
         if not _quick_exit:
             raise
         code = exc.code
-    except KeyboardInterrupt:  # before the sweep started (importing, planning): nothing ran
-        from dualarm.engine.execution import drop_prestarted
-
-        drop_prestarted()
-        print("dualarm: interrupted", file=sys.stderr)
-        raise SystemExit(130) from None
     if not _quick_exit:
         return
     import logging
@@ -518,9 +507,11 @@ def _one_blas_thread() -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-def _interruptible(prog: str, run: Any) -> None:
+def _interruptible(
+    prog: str, run: Any, say: str = "interrupted; the same command resumes (complete runs are kept)"
+) -> None:
     """Run a command's main; a Ctrl-C that its own handling does not catch (while it plans, or
-    builds a report) ends it with one line and exit status 130, not a traceback."""
+    builds a report) ends it with one line ``prog: say`` and exit status 130, not a traceback."""
     _one_blas_thread()
     try:
         run()
@@ -529,8 +520,8 @@ def _interruptible(prog: str, run: Any) -> None:
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the exit itself is not interrupted
         drop_prestarted()
-        print(f"{prog}: interrupted; the same command resumes (complete runs are kept)", file=sys.stderr)
-        raise SystemExit(130) from None
+        print(f"{prog}: {say}", file=sys.stderr)
+        raise SystemExit(EXIT_INTERRUPTED) from None
 
 
 def study_main(argv: Sequence[str] | None = None) -> None:

@@ -10,6 +10,8 @@ from typing import Any, NoReturn
 from dualarm.config import ConfigError
 
 EXIT_BAD_INPUT = 2
+#: Exit status after Ctrl-C (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
 
 
 class BadInput(Exception):

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import yaml
 
-from dualarm.cli.errors import BadInput, describe, fail
+from dualarm.cli.errors import EXIT_INTERRUPTED, BadInput, describe, fail
 from dualarm.config import ConfigError
 from dualarm.locations import EXPERIMENTS_DIR
 
@@ -276,7 +276,7 @@ def _through_engine(plan, hydra_ovs: Sequence[str], jobs: int | None) -> int:
         if isinstance(exc, Interrupted):  # what ran before Ctrl-C
             print(summary(exc.result.outcomes, time.perf_counter() - t0), flush=True)
         print(f"{PROG}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     print(summary(result.outcomes, time.perf_counter() - t0), flush=True)
     print(f"results: {plan.study_dirs[0]}", flush=True)
     return exit_code(result.outcomes)
@@ -331,7 +331,7 @@ def _margins(study: Study, args: argparse.Namespace) -> int:
         table = margins.search(spec, run_stage, read_runs)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; the same command resumes (complete runs are skipped)", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     print(summary(outcomes, time.perf_counter() - t0), flush=True)
     for _, r in table.iterrows():
         print(f"  {r['parameter']:>22} {r['controller']:>8}: critical {r['text']} ({r['runs']} runs)")
