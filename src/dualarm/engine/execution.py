@@ -231,11 +231,15 @@ class LocalPool:
                 return self.pool.submit(_unit_task, jobs)
         return self.pool.submit(_unit_task, jobs)
 
+    def terminate(self) -> None:
+        """Terminate the worker processes now, taking no lock (also from a signal handler)."""
+        for proc in list(getattr(self.pool, "_processes", {}).values()):
+            proc.terminate()
+
     def shutdown(self, now: bool = False) -> None:
         """Stop the workers: after their current unit, or at once (``now``: they are terminated)."""
         if now:
-            for proc in list(getattr(self.pool, "_processes", {}).values()):
-                proc.terminate()
+            self.terminate()
         self.pool.shutdown(wait=not now, cancel_futures=True)
 
 
@@ -257,8 +261,7 @@ def prestarted() -> bool:
 def kill_prestarted() -> None:
     """Terminate the prestarted workers' processes, taking no lock (from a signal handler, before exiting)."""
     if _prestarted is not None:
-        for proc in list(getattr(_prestarted.pool, "_processes", {}).values()):
-            proc.terminate()
+        _prestarted.terminate()
 
 
 def drop_prestarted() -> None:
