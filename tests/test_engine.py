@@ -222,7 +222,7 @@ def _study_state(study: Path, killed: bool = False) -> list[dict]:
 
 
 @pytest.mark.slow
-def test_sigkill_at_random_moments_then_rerun_gives_every_run_once(tmp_path):
+def test_sigkill_at_random_moments_then_rerun_gives_every_run_once(tmp_path, sigkill_group):
     """Kill a 24-run sweep (and its workers) at random moments, five times; the rerun completes it."""
     rng = random.Random(20261215)
     n = 24
@@ -233,7 +233,7 @@ def test_sigkill_at_random_moments_then_rerun_gives_every_run_once(tmp_path):
         proc = subprocess.Popen(args, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 start_new_session=True)  # fmt: skip
         time.sleep(rng.uniform(0.5, 3.0))
-        os.killpg(proc.pid, signal.SIGKILL)
+        sigkill_group(proc.pid)
         proc.wait()
         # Whatever the moment: every row in the study is of a complete run with a whole time series.
         if study.exists():
@@ -354,7 +354,6 @@ def test_units_cover_every_job_once_and_end_in_small_units(tmp_path):
 def test_a_sweep_goes_on_when_a_prestarted_worker_died_before_it(tmp_path):
     """A worker started ahead of the sweep (while the command planned) and killed before the first
     unit: the units go to a fresh pool, and every run is done."""
-    import signal
 
     from dualarm.engine import execution
 

@@ -4,8 +4,6 @@ resuming a killed run from its SQLite study, and the command end to end.
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
 import sys
 import time
@@ -101,7 +99,7 @@ def _complete(db: Path, name: str) -> list:
     return [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
 
 
-def test_a_killed_tuning_run_resumes_with_its_trials_intact(tmp_path):
+def test_a_killed_tuning_run_resumes_with_its_trials_intact(tmp_path, sigkill_group):
     """Kill dualarm-tune mid-run (SIGKILL, no clean-up), run it again: every finished trial is kept as
     it was, the interrupted ones are run again with their parameters, and it reaches the count asked."""
     db = tmp_path / "tune" / "ctc.db"
@@ -112,7 +110,7 @@ def test_a_killed_tuning_run_resumes_with_its_trials_intact(tmp_path):
     while len(_complete(db, "ctc")) < 6:
         assert proc.poll() is None and time.monotonic() < deadline, "the tuning run ended or stalled"
         time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)
+    sigkill_group(proc.pid)
     proc.wait()
     before = {t.number: (t.params, t.values) for t in _complete(db, "ctc")}
     assert len(before) >= 6
