@@ -415,3 +415,48 @@ def test_a_run_marked_done_by_a_dead_process_whose_row_was_lost_runs_again(tmp_p
     assert pq.read_table(tmp_path / METRICS).num_rows == 3
     again = run_configs(cfgs, tmp_path, timeseries=False)
     assert [o.status for o in again.outcomes] == ["skipped"] * 3  # and now they are complete
+
+
+def test_stopping_a_pool_at_once_waits_for_its_manager_thread():
+    """``shutdown(now=True)`` returns only once the pool's manager thread has closed its wake-up
+    pipe. On Python 3.11 an interpreter that exits while that thread closes it writes to the
+    closed pipe and prints ``OSError: [Errno 9] Bad file descriptor`` after "dualarm:
+    interrupted" (CPython gh-125451; seen in CI, 2 of 40 Ctrl-Cs here before this)."""
+    pool = LocalPool(2).start()
+    pool.pool.submit(os.getpid).result()  # the workers are up
+    manager = pool.pool._executor_manager_thread
+    procs = list(pool.pool._processes.values())
+    pool.shutdown(now=True)
+    assert not manager.is_alive()
+    assert not any(p.is_alive() for p in procs)
+
+
+def test_a_ctrl_c_while_the_workers_spawn_leaves_none_behind(monkeypatch):
+    """A Ctrl-C is delivered once the spawning ends, still inside ``prestart()``. The command's
+    handler terminates the prestarted workers, so it must find the pool being started: before,
+    it found none, and workers still unpickling their queues printed ``FileNotFoundError``
+    tracebacks once the command had exited (1 Ctrl-C in 10 at that moment). An interrupt raised
+    there (a KeyboardInterrupt, in the engine's own pools) leaves no worker behind either."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from dualarm.engine import execution
+
+    spawned: list = []
+    real_submit = ProcessPoolExecutor.submit
+
+    def submit(self, fn, *args, **kwargs):
+        future = real_submit(self, fn, *args, **kwargs)
+        spawned[:] = list(self._processes.values())
+        if len(spawned) == 2:  # the second worker is spawned: the Ctrl-C arrives
+            execution.kill_prestarted()  # what the command's handler does
+            raise KeyboardInterrupt
+        return future
+
+    monkeypatch.setattr(ProcessPoolExecutor, "submit", submit)
+    with pytest.raises(KeyboardInterrupt):
+        execution.prestart(2)
+    assert len(spawned) == 2
+    assert not execution.prestarted()
+    for p in spawned:
+        p.join(timeout=10)
+    assert not any(p.is_alive() for p in spawned)

@@ -200,6 +200,11 @@ def _ready() -> int:
     return os.getpid()
 
 
+#: How long stopping a pool at once waits for its manager thread [s] (it takes milliseconds;
+#: the bound only keeps a Ctrl-C from hanging on a worker that will not die).
+MANAGER_JOIN = 5.0
+
+
 class LocalPool:
     """Spawned worker processes (a :class:`ProcessPoolExecutor`) with a progress queue.
 
@@ -220,9 +225,13 @@ class LocalPool:
         )
 
     def start(self) -> LocalPool:
-        with _workers_ignore_sigint():  # the pool spawns its processes in submit
-            for _ in range(self.workers):
-                self.pool.submit(_ready)
+        try:
+            with _workers_ignore_sigint():  # the pool spawns its processes in submit
+                for _ in range(self.workers):
+                    self.pool.submit(_ready)
+        except BaseException:  # a Ctrl-C, delivered as the spawning ends: no worker outlives it
+            self.shutdown(now=True)
+            raise
         return self
 
     def submit(self, jobs: list[Job]) -> Future:
@@ -233,14 +242,25 @@ class LocalPool:
 
     def terminate(self) -> None:
         """Terminate the worker processes now, taking no lock (also from a signal handler)."""
-        for proc in list(getattr(self.pool, "_processes", {}).values()):
+        for proc in list((getattr(self.pool, "_processes", None) or {}).values()):  # None once shut down
             proc.terminate()
 
     def shutdown(self, now: bool = False) -> None:
-        """Stop the workers: after their current unit, or at once (``now``: they are terminated)."""
-        if now:
-            self.terminate()
-        self.pool.shutdown(wait=not now, cancel_futures=True)
+        """Stop the workers: after their current unit, or at once (``now``: they are terminated).
+
+        At once, this still waits (up to :data:`MANAGER_JOIN`) for the pool's manager thread,
+        which closes the pool's wake-up pipe when it sees its workers gone. On Python 3.11,
+        an interpreter exiting meanwhile writes to that pipe as it closes and prints
+        ``OSError: [Errno 9] Bad file descriptor`` (CPython gh-125451, fixed in 3.12.8).
+        """
+        if not now:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+            return
+        self.terminate()
+        manager = getattr(self.pool, "_executor_manager_thread", None)
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        if manager is not None:
+            manager.join(timeout=MANAGER_JOIN)
 
 
 _prestarted: LocalPool | None = None
@@ -250,7 +270,12 @@ def prestart(workers: int | None = None) -> None:
     """Start the worker processes of the next :func:`execute` in this process now."""
     global _prestarted
     if _prestarted is None:
-        _prestarted = LocalPool(max(1, int(workers or os.cpu_count() or 1))).start()
+        pool = _prestarted = LocalPool(max(1, int(workers or os.cpu_count() or 1)))  # kill_prestarted sees it start
+        try:
+            pool.start()
+        except BaseException:  # interrupted: start() has stopped its workers
+            _prestarted = None
+            raise
 
 
 def prestarted() -> bool:
