@@ -244,12 +244,43 @@ def test_ctrl_c_before_the_first_run_exits_130_in_one_line(tmp_path):
 
     _, err = _ctrl_c(proc, started)
     assert proc.returncode == 130, err
-    assert err.strip().splitlines()[0] == "dualarm: interrupted" and "Traceback" not in err, err
+    lines = err.strip().splitlines()  # nothing else: no traceback, no warning of leaked semaphores
+    assert lines[0] == "dualarm: interrupted" and all(line.startswith("dualarm") for line in lines), err
     assert not (tmp_path / "runs" / "metrics.parquet").exists()
     t0 = time.monotonic()
     while any(map(_alive, workers)) and time.monotonic() - t0 < 10:
         time.sleep(0.05)
     assert not any(map(_alive, workers)), "a worker outlived the command"
+
+
+def test_ctrl_c_at_any_moment_of_a_sweeps_start_is_one_line_and_130(tmp_path):
+    """Ctrl-C at 12 moments spread over a sweep's first 1.7 s (imports, planning, the workers
+    starting, the first units): each ends with exit status 130, lines of dualarm's own only,
+    and no worker left. Before, 4 of 40 Ctrl-Cs between 0.3 and 1.3 s gave a traceback or an
+    error from inside OmegaConf, and about 1 in 10 at the workers' start printed tracebacks
+    from them or from the pool's clean-up."""
+    for k in range(12):
+        out = tmp_path / f"c{k}"
+        out.mkdir()
+        proc = _sweep(out, 1200)
+        time.sleep(0.15 + 0.13 * k + random.uniform(0, 0.05))
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 130, (k, err)
+        assert all(line.startswith("dualarm") for line in err.strip().splitlines()), (k, err)
+        t0 = time.monotonic()
+        while _children(proc.pid) and time.monotonic() - t0 < 10:
+            time.sleep(0.05)
+        left = [p for p in Path("/proc").glob("[0-9]*") if f"out_root={out}".encode() in _cmdline(p)]
+        assert not left, (k, "processes left")
+
+
+def _cmdline(proc: Path) -> bytes:
+    try:
+        return (proc / "cmdline").read_bytes().replace(b"\0", b" ")
+    except OSError:
+        return b""
 
 
 @pytest.mark.parametrize("moment", ["starting", "running"])

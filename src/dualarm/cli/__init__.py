@@ -126,18 +126,52 @@ def _hold_servers() -> None:
 
 
 def _stop_now(signum: int, frame: Any) -> None:
-    """Ctrl-C before a sweep's first run (importing, planning): stop now, exit status 130.
+    """Ctrl-C before a sweep's first run (importing, planning): stop at once, exit status 130.
 
-    Nothing has run or been written; an interrupt inside Hydra's or OmegaConf's code could
-    otherwise surface as some other error. The prestarted workers (which ignore Ctrl-C)
-    are terminated first. :func:`_run_hydra_sweep` restores Python's handler before the sweep.
+    Nothing has run or been written, so the handler ends the process itself rather than raise:
+    an exception raised wherever the main thread happened to be came out of Hydra's or
+    OmegaConf's half-built configs as another error (a traceback, or ``dualarm: error: ...``
+    with status 2), and one raised inside an import's clean-up was swallowed, so the sweep ran
+    on. It terminates the prestarted workers (which ignore Ctrl-C), says one line, and releases
+    multiprocessing's named semaphores as a normal exit does first (:func:`_release_semaphores`).
+    :func:`_run_hydra_sweep` restores Python's handler before the sweep.
     """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # one stop is enough
     kill = getattr(sys.modules.get("dualarm.engine.execution"), "kill_prestarted", None)
     if kill is not None:  # (a module still being imported has started no worker)
         kill()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # one stop is enough
-    print("dualarm: interrupted", file=sys.stderr)
-    raise SystemExit(EXIT_INTERRUPTED)  # through the normal exit: multiprocessing cleans up its queues
+    try:
+        sys.stdout.flush()
+    except Exception:  # a reader gone, or the main thread in the middle of a write
+        pass
+    try:
+        os.write(2, b"dualarm: interrupted\n")
+    except OSError:  # no standard error to say it on
+        pass
+    _release_semaphores()
+    os._exit(EXIT_INTERRUPTED)
+
+
+def _release_semaphores() -> None:
+    """Unlink the named semaphores of this process's multiprocessing queues, as an exit would.
+
+    :func:`os._exit` skips multiprocessing's exit function, whose first step is this (the
+    finalizers of priority 0 and above: a queue's close and a semaphore's unlink, neither of
+    which waits). Skipped, the resource tracker unlinks them itself after the command has
+    ended and warns "There appear to be 8 leaked semaphore objects". An unlink tells the
+    tracker through its lock: if this thread was interrupted holding it (creating a queue),
+    the unlinks are left to the tracker, warning and all, rather than wait for ever.
+    """
+    util = sys.modules.get("multiprocessing.util")
+    if util is None:
+        return
+    tracker = getattr(sys.modules.get("multiprocessing.resource_tracker"), "_resource_tracker", None)
+    lock = getattr(tracker, "_lock", None)
+    if lock is not None:
+        if not lock.acquire(blocking=False):
+            return
+        lock.release()
+    util._run_finalizers(0)
 
 
 def _launcher(hydra_ovs: Sequence[str]) -> str:
@@ -391,18 +425,25 @@ def main(argv: Sequence[str] | None = None) -> None:
     finally:
         if signal.getsignal(signal.SIGINT) is _stop_now:  # e.g. bad input before the sweep
             signal.signal(signal.SIGINT, signal.default_int_handler)
+        execution = sys.modules.get("dualarm.engine.execution")
+        if execution is not None:  # workers left unused (a Ctrl-C before the sweep): stopped before the exit
+            execution.drop_prestarted()
 
 
 def _main(argv: Sequence[str] | None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "-m" in argv or "--multirun" in argv:  # a sweep, probably: stop at once until it starts
+        signal.signal(signal.SIGINT, _stop_now)
     from hydra._internal.utils import get_args_parser
 
-    argv = list(sys.argv[1:] if argv is None else argv)
     args = get_args_parser().parse_args(argv)
     informative = args.help or args.hydra_help or args.info or args.shell_completion
     custom = args.config_path or args.config_dir or args.config_name or args.experimental_rerun
     if args.multirun and not (informative or custom or args.cfg):
         signal.signal(signal.SIGINT, _stop_now)
         _early_prestart(args.overrides)
+    elif signal.getsignal(signal.SIGINT) is _stop_now:  # no sweep after all (--help, --cfg, ...)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     from dualarm.cli.app import last_outcome, launch
 
     if informative or custom or args.cfg:
