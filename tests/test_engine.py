@@ -377,9 +377,10 @@ def test_a_worker_draws_the_noise_of_a_seed_once(monkeypatch):
     from dualarm.engine import worker
     from dualarm.simulation import _noise, n_steps
 
-    monkeypatch.setattr(worker, "_noises", type(worker._noises)())
     base = Config().replace(noise={"sigma": 1e-4}, sim={"duration": 0.2, "seed": 3})
-    monkeypatch.setattr(worker, "NOISE_CACHE_BYTES", 4 * n_steps(base) * 6 * 8)
+    budget = 4 * n_steps(base) * 6 * 8  # four draws
+    monkeypatch.setattr(worker, "NOISE_CACHE_BYTES", budget)
+    monkeypatch.setattr(worker, "_noises", type(worker._noises)(budget, worker._noises.weigh, budget // 4))
     first = worker._noise(base)
     other = base.replace(controller={"kind": "pd", "name": "pd"}, path={"kind": "square"})
     assert worker._noise(other) is first

@@ -9,6 +9,7 @@ unit as one part of the study's table before it releases the claims.
 from __future__ import annotations
 
 import errno
+import math
 import sys
 import time
 import traceback
@@ -23,9 +24,34 @@ from dualarm.engine.plan import Job
 from dualarm.engine.progress import Outcome
 from dualarm.locations import RECORDING
 
+
+class _Lru(OrderedDict):
+    """Values by key within a budget of ``weigh(value)`` summed; the least recently used go first.
+
+    A value heavier than ``largest`` is made and returned, but not kept.
+    """
+
+    def __init__(self, budget: float, weigh: Callable[[Any], float] = lambda v: 1, largest: float = math.inf) -> None:
+        super().__init__()
+        self.budget, self.weigh, self.largest = budget, weigh, largest
+
+    def fetch(self, key: tuple, make: Callable[[], Any]) -> Any:
+        """The value of ``key``, made by ``make()`` on a miss."""
+        value = self.get(key)
+        if value is not None:
+            self.move_to_end(key)
+            return value
+        value = make()
+        if self.weigh(value) <= self.largest:
+            self[key] = value
+            while sum(map(self.weigh, self.values())) > self.budget:
+                self.popitem(last=False)
+        return value
+
+
 #: References kept per process (each about 1.3 MB for a 5 s run).
 REF_CACHE_SIZE = 16
-_refs: OrderedDict[tuple, dict] = OrderedDict()
+_refs = _Lru(REF_CACHE_SIZE)
 
 #: errno values that mean the disk is full.
 DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
@@ -39,21 +65,12 @@ def _reference(cfg: Any) -> dict:
     """The run's reference, computed once per :func:`dualarm.simulation.reference_key`."""
     from dualarm.simulation import reference, reference_key
 
-    key = reference_key(cfg)
-    ref = _refs.get(key)
-    if ref is None:
-        ref = reference(cfg)
-        _refs[key] = ref
-        while len(_refs) > REF_CACHE_SIZE:
-            _refs.popitem(last=False)
-    else:
-        _refs.move_to_end(key)
-    return ref
+    return _refs.fetch(reference_key(cfg), lambda: reference(cfg))
 
 
 #: Bytes of sensor noise kept per process (a 5 s run's draw is 240 kB: 270 of them).
 NOISE_CACHE_BYTES = 64 << 20
-_noises: OrderedDict[tuple, Any] = OrderedDict()
+_noises = _Lru(NOISE_CACHE_BYTES, lambda a: a.nbytes, largest=NOISE_CACHE_BYTES // 4)
 
 
 def _noise(cfg: Any) -> Any:
@@ -68,16 +85,7 @@ def _noise(cfg: Any) -> Any:
     if cfg.noise.sigma == 0.0:
         return None
     key = noise_key(cfg)
-    noise = _noises.get(key)
-    if noise is None:
-        noise = draw(cfg, key[2], None)
-        if noise.nbytes <= NOISE_CACHE_BYTES // 4:
-            _noises[key] = noise
-            while sum(a.nbytes for a in _noises.values()) > NOISE_CACHE_BYTES:
-                _noises.popitem(last=False)
-    else:
-        _noises.move_to_end(key)
-    return noise
+    return _noises.fetch(key, lambda: draw(cfg, key[2], None))
 
 
 def warm() -> int:
