@@ -426,8 +426,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         if signal.getsignal(signal.SIGINT) is _stop_now:  # e.g. bad input before the sweep
             signal.signal(signal.SIGINT, signal.default_int_handler)
         execution = sys.modules.get("dualarm.engine.execution")
-        if execution is not None:  # workers left unused (a Ctrl-C before the sweep): stopped before the exit
-            execution.drop_prestarted()
+        if execution is not None:  # workers left unused (bad input, an error before the sweep): stopped
+            execution.drop_prestarted()  # and their pool closed before the exit
 
 
 def _main(argv: Sequence[str] | None) -> None:
@@ -471,10 +471,7 @@ def _main(argv: Sequence[str] | None) -> None:
     try:
         plan, hydra_ovs, est = plan_command(args.overrides, args.multirun)
     except (BadInput, ConfigError) as exc:
-        from dualarm.engine import drop_prestarted
-
-        drop_prestarted()
-        fail(str(exc))
+        fail(str(exc))  # main() stops the prestarted workers
     if plan.pending is None:  # a plan still being checked on the workers: they have the kernel, cached
         prepare_kernel()
     if not args.multirun:
@@ -491,10 +488,7 @@ def _main(argv: Sequence[str] | None) -> None:
     try:
         code = _run_hydra_sweep(argv, plan, hydra_ovs, "dualarm")
     except (BadInput, ConfigError) as exc:
-        from dualarm.engine import drop_prestarted
-
-        drop_prestarted()
-        fail(str(exc))
+        fail(str(exc))  # main() stops the prestarted workers
     _hold_servers()
     global _quick_exit
     _quick_exit = _launcher(hydra_ovs) == "dualarm" and not any(j.rerun.mode == "serve" for j in plan.jobs)
