@@ -8,8 +8,9 @@ Run from the repository root::
 Each case is the default run (``Config()``: SMC on the circle, 5 s, T_s = 1 ms, 2 RK4
 substeps) with some of the plant-side groups of MODEL §11 on; ``ideal`` has every group at its
 default. What is timed is ``dualarm.sim.kernel.run`` over the whole run (the inputs built once,
-compile excluded). The repeats of all cases are interleaved, so that the load of a shared
-machine hits them alike; reported per case: the median in microseconds per control step, and
+compile excluded), on the thread's CPU clock (``time.thread_time``): the time other
+processes of a shared machine take from the core does not count, their cache traffic still
+does. The repeats of all cases are interleaved, so that such load hits them alike; reported per case: the median in microseconds per control step, and
 the median over repeats of the ratio to the ideal run of the same repeat. The target: every
 model on costs at most 1.2 times the ideal plant.
 """
@@ -57,9 +58,9 @@ def measure(repeats: int, duration: float | None) -> tuple[dict[str, np.ndarray]
         for name, p in preps.items():
             x, aux, cstate = p.state()
             rows = np.empty((p.n, N_COLS))
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             status, _, _ = p.run(x, aux, cstate, 0, p.n, rows)
-            dt = time.perf_counter() - t0
+            dt = time.thread_time() - t0
             if r >= 0:
                 out[name][r] = dt
             elif status != 0:
@@ -76,12 +77,13 @@ def main(argv: list[str] | None = None) -> int:
     repeats, duration = (3, 0.3) if args.quick else (args.repeats, args.duration)
     times, steps = measure(repeats, duration)
     base = times["ideal"] / steps["ideal"]
-    print(f"{repeats} interleaved repeats; kernel.run per control step (median) and the median ratio to ideal")
+    print(f"{repeats} interleaved repeats; kernel.run per control step, thread CPU time (median), the median ratio to ideal, and the fastest run's ratio to ideal's")
     ratios = {}
     for name, t in times.items():
         per = t / steps[name]
         ratios[name] = float(np.median(per / base))
-        print(f"  {name:30s} {np.median(per) * 1e6:7.3f} us   {ratios[name]:6.3f}x")
+        fastest = per.min() / base.min()
+        print(f"  {name:30s} {np.median(per) * 1e6:7.3f} us   {ratios[name]:6.3f}x   fastest runs {fastest:6.3f}x")
     every = ratios["every model on"]
     verdict = "meets" if every <= TARGET_RATIO else "misses"
     print(f"every model on: {every:.3f}x the ideal plant ({verdict} the target of {TARGET_RATIO}x)")
