@@ -10,8 +10,9 @@ substeps) with some of the plant-side groups of MODEL §11 on; ``ideal`` has eve
 default. What is timed is ``dualarm.sim.kernel.run`` over the whole run (the inputs built once,
 compile excluded), on the thread's CPU clock (``time.thread_time``): the time other
 processes of a shared machine take from the core does not count, their cache traffic still
-does. The repeats of all cases are interleaved, so that such load hits them alike; reported per case: the median in microseconds per control step, and
-the median over repeats of the ratio to the ideal run of the same repeat. The target: every
+does. The repeats of all cases are interleaved, so that such load hits them alike; reported
+per case: the median in microseconds per control step, the median over repeats of the ratio to
+the ideal run of the same repeat, and the ratio of the fastest runs. The target: every
 model on costs at most 1.2 times the ideal plant.
 """
 
@@ -77,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     repeats, duration = (3, 0.3) if args.quick else (args.repeats, args.duration)
     times, steps = measure(repeats, duration)
     base = times["ideal"] / steps["ideal"]
-    print(f"{repeats} interleaved repeats; kernel.run per control step, thread CPU time (median), the median ratio to ideal, and the fastest run's ratio to ideal's")
+    print(f"{repeats} interleaved repeats; kernel.run per control step on the thread's CPU clock (median), "
+          "the median ratio to ideal, and the fastest runs' ratio")  # fmt: skip
     ratios = {}
     for name, t in times.items():
         per = t / steps[name]
