@@ -6,7 +6,9 @@ description: |
   and the implicit sign SMC against the explicit one and the boundary layer on ISE and
   chattering across T_s, and the boundary layer's band |s| <= eps, |e| <= eps / lam over 30 seeds of
   encoder noise, and the time to reach the surface from an initial offset against its bound.
-  Nominal circle, 2 s per run, metrics only but for reach; 217 runs.
+  And the invariance of the sliding motion to a matched disturbance (a torque on the joints) against
+  the error an unmatched one (a force on the object) leaves. Nominal circle, 2 s per run, metrics
+  only but for reach, matched and unmatched; 262 runs.
 
     ts_*        T_s = 0.25, 0.5, 1, 2, 4 ms with the continuous-time gains unchanged and the
                 integration step fixed at T_s / substeps = 0.125 ms; sign, implicit, sat, STA
@@ -19,6 +21,11 @@ description: |
                 chattering trade-off, and the worst violation of the layer's band)
     reach       from sim.initial_offset = (0.02, -0.01, 0.01) rad, exact model and model error; sign,
                 sat, STA, with time series (0.5 s)
+    matched     a torque d = 0, 0.25, 0.5, 0.75 and 1.5 N m on every joint (disturbance=joint_torque, the
+                input channel) from 0.1 s; sign, implicit, sat, STA and PD; 1.2 s with time series (the
+                means over the second half)
+    unmatched   a downward force F = 0, 1, 2, 3 N on the object (disturbance=force_pulse held to the end)
+                from 0.1 s; the same laws, 1.2 s with time series
 sweeps:
   ts_0.25ms: controller=smc,smc_implicit,smc_sat,sta sim.dt=0.00025 sim.substeps=2 sim.duration=2 timeseries=false rerun=off
   ts_0.5ms: controller=smc,smc_implicit,smc_sat,sta sim.dt=0.0005 sim.substeps=4 sim.duration=2 timeseries=false rerun=off
@@ -39,3 +46,5 @@ sweeps:
   mu_8ms: controller=smc,sta actuator=motor actuator.time_constant=[8.0e-3,8.0e-3,8.0e-3] sim.dt=0.0001 sim.substeps=1 sim.duration=2 timeseries=false rerun=off
   layer: controller=smc_sat controller.eps=0.01,0.02,0.05,0.1,0.2 sensor=encoder sim.seed=range(0,30) sim.duration=2 timeseries=false rerun=off
   reach: controller=smc,smc_sat,sta uncertainty=none,model_error sim.initial_offset=[0.02,-0.01,0.01] sim.duration=0.5 rerun=off
+  matched: controller=smc,smc_implicit,smc_sat,sta,pd disturbance=joint_torque disturbance.joint_torque_start=0.1 disturbance.joint_torque=[0,0,0,0,0,0],[0.25,0.25,0.25,0.25,0.25,0.25],[0.5,0.5,0.5,0.5,0.5,0.5],[0.75,0.75,0.75,0.75,0.75,0.75],[1.5,1.5,1.5,1.5,1.5,1.5] sim.duration=1.2 rerun=off
+  unmatched: controller=smc,smc_implicit,smc_sat,sta,pd disturbance=force_pulse disturbance.pulse_start=0.1 disturbance.pulse_duration=10 disturbance.pulse_force=[0,0,0],[0,0,-1],[0,0,-2],[0,0,-3] sim.duration=1.2 rerun=off

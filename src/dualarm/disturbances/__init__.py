@@ -15,7 +15,8 @@ The channels, sampled at the control rate and held over each period:
 - ``torque`` (n, 6): a torque on every joint [N m] (arm 1's joints, then arm 2's), added to
   the torque the controller commands: a disturbance in the input channel (matched).
 
-Built in: ``none``, ``payload_step`` and ``force_pulse`` (:mod:`dualarm.disturbances.builtin`).
+Built in: ``none``, ``payload_step``, ``force_pulse`` and ``joint_torque``
+(:mod:`dualarm.disturbances.builtin`).
 Other packages add kinds through the entry-point group ``dualarm.disturbances``.
 """
 
@@ -97,7 +98,7 @@ class DisturbanceConfig(KindConfig):
 REGISTRY: Registry[type] = Registry(
     "disturbance",
     "disturbance.kind",
-    {k: "dualarm.disturbances.builtin" for k in ("none", "payload_step", "force_pulse")},
+    {k: "dualarm.disturbances.builtin" for k in ("none", "payload_step", "force_pulse", "joint_torque")},
     "dualarm.disturbances",
 )
 

@@ -1,11 +1,15 @@
-"""The built-in disturbances: none, the paper's payload step, and a force pulse on the object (MODEL §6)."""
+"""The built-in disturbances: none, the paper's payload step, a force pulse on the object and a
+torque step on the joints (MODEL §6, §13)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from dualarm.disturbances import Channels, DisturbanceConfig, register
-from dualarm.params import Vec3, _positive, _vec3
+from dualarm.params import ConfigError, Vec3, _positive, _vec3
+
+Vec6 = tuple[float, float, float, float, float, float]
 
 
 @register
@@ -72,3 +76,48 @@ class ForcePulse(DisturbanceConfig):
             k = ch.periods
             on = (k >= ch.period(self.pulse_start)) & (k < ch.period(self.pulse_start + self.pulse_duration))
             ch.force[on] = self.pulse_force
+
+
+@register
+@dataclass(frozen=True)
+class JointTorque(DisturbanceConfig):
+    """A torque ``joint_torque`` [N m] on the joints (arm 1's three, then arm 2's) from
+    ``joint_torque_start`` [s] for ``joint_torque_duration`` [s] (inf: to the run's end).
+
+    It is added to the torque the actuator applies, so it enters through the input channel: a
+    matched disturbance, which a sliding mode whose switching gain exceeds it rejects on the
+    surface (MODEL §13). All zeros is no disturbance.
+    """
+
+    name: str = "joint_torque"
+    kind: str = "joint_torque"
+    joint_torque: Vec6 = (0.5, 0.5, 0.5, 0.5, 0.5, 0.5)  # [N m] half the SMC's switching gain K
+    joint_torque_start: float = 2.0  # [s]
+    joint_torque_duration: float = math.inf  # [s] inf: to the end
+    drives = ("torque",)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        try:
+            torque = tuple(float(v) for v in self.joint_torque)
+        except TypeError as exc:
+            raise ConfigError(
+                "disturbance.joint_torque", f"expected a list of 6 numbers, got {self.joint_torque!r}"
+            ) from exc
+        if len(torque) != 6 or not all(math.isfinite(v) for v in torque):
+            raise ConfigError("disturbance.joint_torque", f"expected 6 finite values [N m], got {self.joint_torque!r}")
+        object.__setattr__(self, "joint_torque", torque)
+        _positive(self, "disturbance", "joint_torque_start", allow_zero=True)
+        _positive(self, "disturbance", "joint_torque_duration", allow_inf=True)
+
+    @property
+    def start_time(self) -> float | None:
+        return self.joint_torque_start if any(self.joint_torque) else None
+
+    def apply(self, ch: Channels) -> None:
+        if any(self.joint_torque):
+            k = ch.periods
+            on = k >= ch.period(self.joint_torque_start)
+            if math.isfinite(self.joint_torque_duration):
+                on &= k < ch.period(self.joint_torque_start + self.joint_torque_duration)
+            ch.torque[on] += self.joint_torque

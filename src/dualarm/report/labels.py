@@ -32,7 +32,8 @@ CONTROLLERS = {
 }
 #: Words for the options of the scenario groups ("" for the group's plain option, left out).
 OPTIONS = {
-    "disturbance": {"none": "", "payload_step": "payload step", "force_pulse": "force pulse"},
+    "disturbance": {"none": "", "payload_step": "payload step", "force_pulse": "force pulse",
+                    "joint_torque": "joint torque"},
     "sensor": {"ideal": "", "encoder": "encoder noise", "gaussian_paper": "the paper's noise",
                "gaussian_sigma01": "noise σ = 0.1 rad", "filtered": "filtered rate, no noise",
                "enc12": "12-bit encoder", "enc14": "14-bit encoder", "enc17": "17-bit encoder"},

@@ -659,7 +659,10 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
     runs = res.runs
     present = [(c, _blocks(runs, c.prefix)) for c in CHECKS]
     present = [(c, b) for c, b in present if not b.empty]
-    if not present and _blocks(runs, LAYER).empty and _blocks(runs, REACH).empty:
+    from dualarm.report import invariance
+
+    others = (LAYER, REACH, invariance.MATCHED, invariance.UNMATCHED)
+    if not present and all(_blocks(runs, b).empty for b in others):
         return [], pd.DataFrame()
     blocks: list[Block] = [
         Heading(2, "Sliding-mode theory, checked"),
@@ -717,9 +720,10 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
                        FigureBlock(fig.path, fig.title, fig.caption)]  # fmt: skip
     layer_blocks, layer_rows = _layer(runs, fig_dir)
     reach_blocks, reach_rows = _reach(res, fig_dir)
-    blocks += layer_blocks + reach_blocks
-    int_rows += layer_rows + reach_rows
-    used = pd.concat([b for _, b in present] + [_blocks(runs, LAYER), _blocks(runs, REACH)])
+    dist_blocks, dist_rows = invariance.section(res, fig_dir)
+    blocks += layer_blocks + reach_blocks + dist_blocks
+    int_rows += layer_rows + reach_rows + dist_rows
+    used = pd.concat([b for _, b in present] + [_blocks(runs, b) for b in others])
     lost = used[used["status"] != "ok"]
     if len(lost):
         blocks.append(Para(f"{len(lost)} run(s) of these blocks did not end ok and are left out of the fits."))
