@@ -18,7 +18,18 @@ import pytest
 
 from dualarm import compose, simulate
 from dualarm import schema as K
-from dualarm.report.theory import NEAR, loglog_slope, reaching_bound, reaching_time, relay_lag_cycle, verdict
+from dualarm.report.theory import (
+    NEAR,
+    layer_error_bound,
+    loglog_slope,
+    reaching_bound,
+    reaching_time,
+    relay_lag_cycle,
+    settling_time,
+    sta_decay_rate,
+    sta_reaching_bound,
+    verdict,
+)
 from dualarm.store import read_metrics
 
 TS = np.array([2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3])  # [s] a factor 16, as the study sweeps
@@ -119,6 +130,111 @@ def test_reaching_time_meets_its_bound_on_a_known_loop() -> None:
     assert reaching_bound(s0, m11, k, d_bound) == pytest.approx(abs(s0) * m11 / (k - d_bound), rel=1e-12)
     assert reaching_bound(s0, m11, k, k) == math.inf  # no reaching rate left
     assert math.isnan(reaching_time(np.arange(3.0), np.array([-1.0, -0.5, -0.2])))  # never reached
+
+
+def _layer_loop(eps: float, lam: float, delta, t_end: float = 1.0, h: float = 1e-5) -> tuple[np.ndarray, ...]:
+    """A joint as a double integrator under the saturated law, in its error coordinates:
+    de/dt = s - lam e, ds/dt = -(K / M) sat(s / eps) + delta(t), by RK4 at the step h (the layer is a
+    continuous-time law). From e = -0.02 rad at rest (s = -0.6 rad/s, outside the layer; the
+    disturbances below push towards it, so it is reached within 30 ms)."""
+    rate = KGAIN * G  # K / M [rad/s^2]
+
+    def f(t, e, s):
+        return s - lam * e, -rate * np.clip(s / eps, -1.0, 1.0) + delta(t)
+
+    n = int(round(t_end / h))
+    t, e, s = 0.0, -0.02, -lam * 0.02
+    out = np.empty((n, 3))
+    for k in range(n):
+        a = f(t, e, s)
+        b = f(t + h / 2, e + h / 2 * a[0], s + h / 2 * a[1])
+        c = f(t + h / 2, e + h / 2 * b[0], s + h / 2 * b[1])
+        d = f(t + h, e + h * c[0], s + h * c[1])
+        e += h / 6 * (a[0] + 2 * b[0] + 2 * c[0] + d[0])
+        s += h / 6 * (a[1] + 2 * b[1] + 2 * c[1] + d[1])
+        t += h
+        out[k] = (t, e, s)
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def test_boundary_layer_keeps_the_error_within_eps_over_lam_and_no_less() -> None:
+    """Slotine and Li: once |s| <= eps, |e| <= eps / lam after the transient. A constant disturbance
+    at 99 % of the switching term's reach holds s at 0.99 eps inside the layer, so e settles at
+    0.99 eps / lam: the bound is attained, and half of it (or any bound below 0.99 of it) fails. A
+    sinusoidal one (90 % of the reach) keeps both inside. Tolerances: RK4 at 1e-5 s is exact to
+    ~1e-12 here; the transient from e = -0.02 decays as exp(-lam t), below 1e-9 rad by 0.5 s."""
+    eps, lam = 0.05, 30.0
+    bound = layer_error_bound(eps, lam)
+    assert bound == pytest.approx(eps / lam, rel=1e-15)
+    np.testing.assert_allclose(layer_error_bound(eps, np.array([30.0, 60.0])), [eps / 30.0, eps / 60.0], rtol=1e-15)
+    rate = KGAIN * G
+    for delta, share in ((lambda t: 0.99 * rate, 0.99), (lambda t: 0.9 * rate * math.sin(40.0 * t), 0.9)):
+        t, e, s = _layer_loop(eps, lam, delta)
+        late = t >= 0.5
+        assert np.abs(s[late]).max() <= share * eps * (1 + 1e-9)  # |s| <= eps, held at share * eps
+        assert np.abs(e[late]).max() <= bound * (1 + 1e-9)
+    # the constant case attains the bound: a bound of half of it would fail
+    t, e, s = _layer_loop(eps, lam, lambda t: 0.99 * rate)
+    worst = np.abs(e[t >= 0.5]).max()
+    assert worst == pytest.approx(0.99 * bound, rel=1e-6)
+    assert worst > 0.5 * bound
+
+
+def _sta_loop(x1: float, x2: float, k1: float = 15.0, k2: float = 110.0, h: float = 2e-6, t_end: float = 0.6):
+    """The unperturbed super-twisting algorithm in continuous time (explicit Euler at 2 us; the
+    sampled chattering it leaves, ~k2 h, is far below the thresholds read)."""
+    n = int(round(t_end / h))
+    out = np.empty((n, 3))
+    for k in range(n):
+        d1 = -k1 * math.sqrt(abs(x1)) * math.copysign(1.0, x1) + x2 if x1 != 0.0 else x2
+        d2 = -k2 * np.sign(x1)
+        x1, x2 = x1 + h * d1, x2 + h * d2
+        out[k] = ((k + 1) * h, x1, x2)
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def test_super_twisting_converges_within_its_lyapunov_bound_which_its_decay_rate_makes_tight() -> None:
+    """Moreno and Osorio's V decays at dV/dt <= -gamma V^(1/2): along simulated trajectories the
+    inequality holds everywhere and is nearly attained (gamma is the exact minimum over directions, so
+    a gamma 10 % larger fails), and the convergence time is within 2 V(x0)^(1/2) / gamma. The published
+    gamma is below the exact one. 1e-6 rad/s on x1 and 1e-3 on x2: converged, above the Euler step's
+    chattering (~k2 h = 2e-4 on x2, k2 h^2 on x1)."""
+    k1, k2 = 15.0, 110.0
+    gamma, paper = sta_decay_rate(k1, k2)
+    assert 0.0 < paper < gamma
+    p = 0.5 * np.array([[4 * k2 + k1**2, -k1], [-k1, 2.0]])
+    q = 0.5 * k1 * np.array([[2 * k2 + k1**2, -k1], [-k1, 1.0]])
+    a = np.array([[-k1 / 2, 0.5], [-k2, 0.0]])
+    np.testing.assert_allclose(a.T @ p + p @ a, -q, atol=1e-12)  # the forms belong together
+    ratios, shares = [], []
+    for x1, x2 in ((-0.6, 0.0), (0.6, 0.0), (0.1, 5.0), (0.1, -5.0), (0.0, 10.0)):
+        t, y1, y2 = _sta_loop(x1, x2)
+        z = np.stack([np.sqrt(np.abs(y1)) * np.sign(y1), y2])
+        v = np.einsum("in,ij,jn->n", z, p, z)
+        vdot = -np.einsum("in,ij,jn->n", z, q, z) / np.maximum(np.abs(z[0]), 1e-300)
+        moving = (np.abs(y1) > 1e-4) & (t < 0.05)  # before convergence, off the axis x1 = 0
+        ratios.append(np.min(-vdot[moving] / (gamma * np.sqrt(v[moving]))))
+        done = np.flatnonzero((np.abs(y1) > 1e-6) | (np.abs(y2) > 1e-3))
+        converged = t[done[-1]] if done.size else 0.0
+        bound = sta_reaching_bound(k1, k2, x1, x2)
+        assert converged <= bound
+        shares.append(converged / bound)
+        assert sta_reaching_bound(k1, k2, x1, x2, published=True) > bound
+    assert min(ratios) >= 1.0 - 1e-9  # dV/dt <= -gamma V^(1/2) on every trajectory
+    assert min(ratios) < 1.1  # and nearly attained: a gamma 10 % larger would not hold
+    # from s(0) = -0.6 at rest the bound is within 2.5x of the time (0.42 measured), not vacuous
+    assert shares[0] > 0.4
+    # homogeneity: (x1, x2) -> (4 x1, 2 x2) doubles the bound, as it doubles the time
+    assert sta_reaching_bound(k1, k2, -2.4, 0.0) == pytest.approx(2 * sta_reaching_bound(k1, k2, -0.6, 0.0))
+
+
+def test_settling_time_is_the_last_exit_from_the_band() -> None:
+    t = np.linspace(0.0, 1.0, 11)
+    s = np.array([1.0, -0.5, 0.3, -0.2, 0.05, 0.02, -0.01, 0.0, 0.0, 0.0, 0.0])
+    # |s| leaves the band 0.1 last between t = 0.3 (0.2) and 0.4 (0.05): at 0.3 + 0.1 * 0.1 / 0.15
+    assert settling_time(t, s, 0.1) == pytest.approx(0.3 + 0.1 * 0.1 / 0.15, rel=1e-12)
+    assert settling_time(t, s, 2.0) == 0.0
+    assert math.isnan(settling_time(t, np.ones(11), 0.5))
 
 
 def _relay_lag(ts: float, mu: float, n: int = 40000) -> tuple[float, float]:

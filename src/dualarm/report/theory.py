@@ -13,7 +13,8 @@ lag swept), ``layer`` or ``reach``. From the metrics rows (and, for reaching, th
 - the boundary layer's band (block ``layer``): sup |s| against eps and sup |e| against eps / lam over
   the seeds, and the ISE against chattering as eps varies;
 - reaching (block ``reach``, from the runs' time series): joint 1's time to the surface against
-  Slotine and Li's bound.
+  Slotine and Li's bound, and super-twisting's convergence time against Moreno and Osorio's;
+- matched and unmatched disturbances (blocks ``matched``, ``unmatched``: :mod:`dualarm.report.invariance`).
 
 Each check has a figure, a fitted value with its interval and a verdict: *holds* when the
 interval contains the theory's order, *departs* otherwise.
@@ -432,7 +433,7 @@ def _layer(runs: pd.DataFrame, fig_dir: Path) -> tuple[list[Block], list[dict]]:
         eps = float(eps)
         lams = _lams(g, lam)
         s_ratio = g[sacc].astype(float).to_numpy() / eps
-        e_ratio = g[eacc].astype(float).to_numpy() / (eps / np.tile(lams, 2))
+        e_ratio = g[eacc].astype(float).to_numpy() / layer_error_bound(eps, np.tile(lams, 2))
         ise, ise_h = _mean_ci(g[ISE_COLS].astype(float).sum(axis=1).to_numpy())
         ch, ch_h = _mean_ci(g["chattering"].astype(float).to_numpy())
         rows.append({"check": "boundary layer", "eps": eps, "runs": len(g), "s_worst": float(s_ratio.max()),
@@ -564,6 +565,88 @@ def reaching_bound(s0: float, m11: float, k: float, d: float, layer: float = 0.0
     return (abs(s0) - layer) * m11 / (k - d) if k > d else math.inf
 
 
+def layer_error_bound(eps: float, lam: float | np.ndarray) -> float | np.ndarray:
+    """``eps / lam``: the error's asymptotic bound once ``|s| <= eps`` [rad] (Slotine and Li, 1991, §7.2).
+
+    With ``s = lam e + de/dt``, ``e`` is ``s`` through the filter ``1 / (p + lam)``, whose gain on a
+    bounded input is ``1 / lam``: ``|e(t)| <= |e(t_r)| exp(-lam (t - t_r)) + eps / lam``.
+    """
+    return eps / np.asarray(lam, dtype=float) if np.ndim(lam) else eps / float(lam)
+
+
+def _sta_forms(k1: float, k2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Moreno and Osorio's quadratic forms P and Q of the super-twisting algorithm, in
+    zeta = (|x1|^(1/2) sign x1, x2): V = zeta' P zeta, dV/dt = -zeta' Q zeta / |x1|^(1/2)."""
+    p = 0.5 * np.array([[4.0 * k2 + k1 * k1, -k1], [-k1, 2.0]])
+    q = 0.5 * k1 * np.array([[2.0 * k2 + k1 * k1, -k1], [-k1, 1.0]])
+    return p, q
+
+
+def sta_decay_rate(k1: float, k2: float) -> tuple[float, float]:
+    """The rate gamma of ``dV/dt <= -gamma V^(1/2)`` for Moreno and Osorio's V, unperturbed.
+
+    Returns the exact one, the minimum over the directions of zeta of ``zeta' Q zeta / (|zeta_1|
+    (zeta' P zeta)^(1/2))`` (the inequality is homogeneous of degree 0 in zeta), and the published
+    estimate ``lambda_min(P)^(1/2) lambda_min(Q) / lambda_max(P)`` (Moreno and Osorio, "Strict Lyapunov
+    functions for the super-twisting algorithm", IEEE TAC 57(4), 2012), which is below it.
+    """
+    from scipy.optimize import minimize_scalar
+
+    p, q = _sta_forms(k1, k2)
+
+    def rate(theta: float) -> float:
+        z = np.array([math.cos(theta), math.sin(theta)])
+        return float(z @ q @ z) / (abs(z[0]) * math.sqrt(float(z @ p @ z)))
+
+    grid = np.linspace(-math.pi / 2 + 1e-6, math.pi / 2 - 1e-6, 2001)
+    k = int(np.argmin([rate(t) for t in grid]))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    exact = float(minimize_scalar(rate, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}).fun)
+    lp, lq = np.linalg.eigvalsh(p), np.linalg.eigvalsh(q)
+    return exact, float(math.sqrt(lp[0]) * lq[0] / lp[-1])
+
+
+def sta_reaching_bound(k1: float, k2: float, x1: float, x2: float = 0.0, published: bool = False) -> float:
+    """Finite-time convergence bound of the unperturbed super-twisting algorithm [s].
+
+    ``dx1/dt = -k1 |x1|^(1/2) sign x1 + x2``, ``dx2/dt = -k2 sign x1`` reaches the origin within
+    ``2 V(x0)^(1/2) / gamma`` (:func:`sta_decay_rate`; ``published``: with the paper's gamma). On the
+    arm with the exact model, x1 = s and x2 = -w (the law's integral state, 0 at the start).
+
+    Parameters
+    ----------
+    k1 : float
+        [(rad/s)^(1/2) / s]
+    k2 : float
+        [rad/s^3]
+    x1, x2 : float
+        The initial state [rad/s], [rad/s^2].
+    """
+    p, _ = _sta_forms(k1, k2)
+    z = np.array([math.copysign(math.sqrt(abs(x1)), x1), x2])
+    exact, paper = sta_decay_rate(k1, k2)
+    return 2.0 * math.sqrt(float(z @ p @ z)) / (paper if published else exact)
+
+
+def settling_time(t: np.ndarray, s: np.ndarray, band: float) -> float:
+    """The time from ``t[0]`` after which ``|s| <= band`` for good [s] (NaN if it never settles;
+    interpolated linearly at the last exit)."""
+    s = np.abs(np.asarray(s, dtype=float))
+    out = np.flatnonzero(s > band)
+    if not out.size:
+        return 0.0
+    k = int(out[-1])
+    if k == len(s) - 1:
+        return math.nan
+    a, b = s[k] - band, s[k + 1] - band
+    return float(t[k] - t[0] + (t[k + 1] - t[k]) * a / (a - b))
+
+
+#: Super-twisting has converged when |s| stays below this share of |s(0)| (above the sampled
+#: loop's O(T_s^2) band: 1e-4 rad/s at 1 ms against 6e-4 here).
+STA_SETTLED = 1e-3
+
+
 def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
     """Reaching from an initial offset (block ``reach``, with time series): joint 1 of each arm."""
     import json
@@ -576,6 +659,7 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
     from dualarm.params import ArmConfig
 
     t_rows = []
+    sta_paper = None
     table = Table(["Controller", "model", "joint", "s(0) [rad/s]", "measured [ms]", "bound [ms]", "ratio", "verdict"])
     traces = {}
     for _, r in block.sort_values(["controller", "run_dir"]).iterrows():
@@ -593,12 +677,17 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
         for a in (1, 2):
             s = df[f"s{a}1"].to_numpy()
             layer = float(c.get("eps", 0.0)) if c.get("switching") == "sat" else 0.0
-            got = reaching_time(t, s, layer)
+            sta = c["kind"] == "sta"
+            # super-twisting's bound is on its convergence to s = ds/dt = 0, so its time is when s settles
+            got = settling_time(t, s, STA_SETTLED * abs(s[0])) if sta else reaching_time(t, s, layer)
             # the largest M11 on the way (the slowest rate K / M11), up to the sample past the reaching
             upto = int(np.searchsorted(t, t[0] + got, side="right")) + 1 if math.isfinite(got) else len(t)
             q = df[[f"q{a}{j}" for j in (1, 2, 3)]].to_numpy()[:upto]
             m11 = max(float(mass_matrix(qk, arm)[0, 0]) for qk in q)
             bound = reaching_bound(s[0], m11, float(c["k"][0]), d, layer) if c["kind"] == "smc" else math.nan
+            if sta and exact:  # unperturbed but for the hold's O(T_s): x1 = s, x2 = -w = 0 at the start
+                bound = sta_reaching_bound(float(c["k1"][0]), float(c["k2"][0]), float(s[0]))
+                sta_paper = sta_reaching_bound(float(c["k1"][0]), float(c["k2"][0]), float(s[0]), published=True)
             ratio = got / bound if math.isfinite(bound) and bound > 0 else math.nan
             said = "—" if not math.isfinite(ratio) else ("holds" if ratio <= 1.0 else "departs")
             model = ("exact" if exact else "model error") + (f" (D = {d:.3g} N·m)" if c["kind"] == "smc" else "")
@@ -620,8 +709,18 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
             "(|s(0)| − ε) / η with η = (K − D) / M11, M11 its largest on the way (D: the bound of the torque the "
             "model misses: the zero-order hold's λ K T_s / 2, as the model torque M̂ λ ė ramps at λ K during "
             f"reaching and is held a period, plus the documented {MODEL_ERROR_TORQUE:g} N·m under the model error). "
-            "Super-twisting has no such bound here (its reaching depends on its integral state): its time is "
-            "measured only."
+            "Super-twisting's time is its convergence, when |s| stays below "
+            f"{STA_SETTLED:g} |s(0)|, against the finite-time bound 2 V(x₀)^½ / γ of Moreno and Osorio's Lyapunov "
+            "function V = ζᵀPζ, ζ = (|s|^½ sign s, −w), with the exact model (x₂ = −w = 0 at the start; the hold's "
+            "O(T_s) perturbation neglected) and γ the exact minimum over ζ's directions of −V̇ / V^½. Under the model "
+            "error the perturbation's rate bound the gains were set against (L = 100 rad/s³, "
+            "dualarm.controllers.sta) leaves this V's perturbed decay form indefinite: no bound, the time measured."
+            + (
+                f" Their published γ = λ_min(P)^½ λ_min(Q) / λ_max(P) gives {sig(sta_paper)} s for the same start, "
+                "conservative by orders of magnitude."
+                if sta_paper is not None
+                else ""
+            )
         ),
         TableBlock(table),
     ]
@@ -734,10 +833,14 @@ __all__ = [
     "CHECKS",
     "Check",
     "Slope",
+    "layer_error_bound",
     "loglog_slope",
     "reaching_bound",
     "reaching_time",
     "relay_lag_cycle",
     "section",
+    "settling_time",
+    "sta_decay_rate",
+    "sta_reaching_bound",
     "verdict",
 ]
