@@ -303,6 +303,10 @@ def test_sliding_accuracy_metric_is_the_largest_late_s_and_scales_as_the_theory_
 
 
 _SHORT = "sim.duration=0.6 timeseries=false rerun=off"  # 0.6 s: the second half is past reaching
+_D = ",".join("[" + ",".join([v] * 6) + "]" for v in ("0", "0.25", "0.5"))  # the torques on every joint
+_STEP = "disturbance.joint_torque_start=0.1 sim.duration=0.8 rerun=off"
+_PUSH = "disturbance.pulse_start=0.1 disturbance.pulse_duration=10 sim.duration=0.8 rerun=off"
+_LAG = "actuator=motor actuator.time_constant=[2.0e-3,2.0e-3,2.0e-3] sim.dt=0.0001 sim.substeps=1"
 STUDY = f"""\
 description: a small smc_theory
 sweeps:
@@ -311,7 +315,11 @@ sweeps:
   ts_4ms: controller=smc,smc_implicit,sta sim.dt=0.004 sim.substeps=32 {_SHORT}
   integrator: controller=sta sim.dt=0.001 sim.substeps=4 {_SHORT}
   layer: controller=smc_sat controller.eps=0.02,0.2 sensor=encoder sim.seed=0,1 {_SHORT}
-  reach: controller=smc sim.initial_offset=[0.02,-0.01,0.01] sim.duration=0.2 rerun=off
+  reach: controller=smc,sta sim.initial_offset=[0.02,-0.01,0.01] sim.duration=0.4 rerun=off
+  matched: controller=smc_sat disturbance=joint_torque disturbance.joint_torque={_D} {_STEP}
+  unmatched: controller=smc_implicit disturbance=force_pulse disturbance.pulse_force=[0,0,0],[0,0,-1],[0,0,-2] {_PUSH}
+  relay_joint: controller=smc {_LAG} sim.duration=0.3 rerun=off
+  sampling_floor: controller=smc_sat controller.eps=0.01 {_SHORT}
 """
 
 
@@ -332,9 +340,28 @@ def test_the_report_section_is_built_from_what_the_runs_wrote(tmp_path: Path) ->
     assert abs(fits.loc["sta", "slope"] - 2.0) < NEAR  # the law's order, from the runs' rows
     assert fits.loc["sta", "low"] <= fits.loc["sta", "slope"] <= fits.loc["sta", "high"]
     reach = table[table["check"] == "reaching"]
-    assert len(reach) == 2 and set(reach["verdict"]) == {"holds"}  # arm 1 and 2's joint 1
+    assert len(reach) == 4 and set(reach["verdict"]) == {"holds"}  # arm 1 and 2's joint 1, sign and STA
+    sign, sta = reach[reach["controller"] == "smc"], reach[reach["controller"] == "sta"]
     # the exact model: the bound is tight, within the hold's lam K T_s / 2 = 1.5 % of K
-    assert ((reach["ratio"] > 0.97) & (reach["ratio"] <= 1.0)).all()
+    assert ((sign["ratio"] > 0.97) & (sign["ratio"] <= 1.0)).all()
+    # super-twisting: its convergence against Moreno and Osorio's bound from s(0) = -0.6, w(0) = 0
+    assert np.allclose(sta["bound"], sta_reaching_bound(15.0, 110.0, -0.6), rtol=1e-9)
+    assert (sta["ratio"] < 1.0).all() and (sta["ratio"] > 0.3).all()  # 0.42 on the double integrator
+    # matched: the boundary layer's shift is -eps d / (K lam) to 1 % (tests/test_invariance.py)
+    matched = table[table["check"] == "matched disturbance"].set_index("controller")
+    assert matched.loc["smc_sat", "predicted"] == pytest.approx(-0.05 / 30.0, rel=1e-12)
+    assert matched.loc["smc_sat", "agreement"] < 0.01 and matched.loc["smc_sat", "verdict"].startswith("holds")
+    unmatched = table[table["check"] == "unmatched disturbance"].set_index("controller")
+    assert unmatched.loc["smc_implicit", "slope"] == pytest.approx(1.0 / (2 * 5000.0), rel=0.01)  # 1 / (2 k_t)
+    assert (
+        "### Matched and unmatched disturbances" in text and (report / "figures" / "theory_disturbance.png").is_file()
+    )
+    relay = table[table["check"] == "harmonic balance"]
+    assert len(relay) == 2 and "### Harmonic balance on the arm" in text
+    # on one joint the sampled cycles lie 0.70 to 1.32 times the amplitude, 0.88 to 1.25 the frequency
+    assert (relay["amplitude_agreement"].abs() < 0.35).all() and (relay["omega_agreement"].abs() < 0.30).all()
+    floor = table[table["check"] == "boundary layer floor"]
+    assert len(floor) == 1 and floor["s_worst"].iloc[0] > 1.0  # the sampled layer breaks its band at 0.01
     step = table[table["check"] == "integration step"]
     assert list(step["controller"]) == ["sta"] and step["change"].iloc[0] < 0.05
     # the layer's worst ratios, recomputed from the metrics rows the runs wrote

@@ -52,6 +52,8 @@ PAIRS = [
     ("ctc_tuned", "pd_tuned"),
     ("smc_tuned", "smc"),
     ("pd_tuned", "pd"),
+    ("smc_implicit", "smc"),
+    ("smc_implicit_tuned", "smc_tuned"),
 ]
 #: Above this many rows the table of every pair is collapsed, and the headline pairs shown open.
 OPEN_ROWS = 40

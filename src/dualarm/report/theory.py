@@ -10,6 +10,8 @@ lag swept), ``layer`` or ``reach``. From the metrics rows (and, for reaching, th
   (sign SMC 1, super-twisting 2, Levant 2007);
 - that the integration step does not matter (block ``integrator``: the same T_s, other substeps);
 - the implicit sign SMC beside the explicit one and the boundary layer: ISE and chattering per T_s;
+- harmonic balance on the arm (block ``relay_joint``): joint 1's chattering through the motor lag
+  against the describing function's amplitude and frequency;
 - the boundary layer's band (block ``layer``): sup |s| against eps and sup |e| against eps / lam over
   the seeds, and the ISE against chattering as eps varies;
 - reaching (block ``reach``, from the runs' time series): joint 1's time to the surface against
@@ -403,6 +405,93 @@ def _implicit_table(ts: pd.DataFrame) -> tuple[Table, list[str]]:
     return t, notes
 
 
+RELAY = "relay_joint"
+
+
+def cycle_of(t: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
+    """A chattering cycle's amplitude and frequency from samples of s over whole cycles.
+
+    Returns the first harmonic's amplitude as a sinusoid's, 2^(1/2) times the RMS about the mean
+    [rad/s] (what harmonic balance predicts), the largest |s| [rad/s], and the frequency [rad/s] from
+    the mean time between sign changes (half a period); NaN without two sign changes.
+    """
+    s = np.asarray(s, dtype=float)
+    flips = np.flatnonzero(np.diff(np.sign(s)) != 0)
+    if len(flips) < 3:
+        return math.nan, math.nan, math.nan
+    half = float(np.mean(np.diff(t[flips])))
+    return math.sqrt(2.0) * float(np.std(s)), float(np.max(np.abs(s))), math.pi / half
+
+
+def _relay(res: Results) -> tuple[list[Block], list[dict]]:
+    """Harmonic balance on the arm (block ``relay_joint``): joint 1 of each arm under the sign law
+    through the motor lag, its chattering against :func:`relay_lag_cycle` with g = 1 / M11 along the run."""
+    import json
+
+    from dualarm.report.invariance import input_gains
+
+    block = _blocks(res.runs, RELAY)
+    block = block[block["status"] == "ok"]
+    if block.empty:
+        return [], []
+    from dualarm.params import ArmConfig
+
+    table = Table(["μ [ms]", "T_s [ms]", "joint", "g = 1/M11 [1/(kg·m²)]", "amplitude: predicted, measured [rad/s]",
+                   "agreement", "sup |s| [rad/s]", "ω: predicted, measured [rad/s]", "agreement"])  # fmt: skip
+    rows = []
+    for _, r in block.sort_values("run_dir").iterrows():
+        if not res.has_timeseries(str(r["run_dir"])):
+            continue
+        cfg = json.loads(r["config_json"])
+        df = res.timeseries(str(r["run_dir"]))
+        t = df["t"].to_numpy()
+        late = t >= 0.5 * t[-1]
+        arm = ArmConfig(**{k: v for k, v in cfg["arm"].items() if k in ArmConfig.__dataclass_fields__})
+        g = input_gains(df[[f"q{ij}" for ij in JOINTS]].to_numpy()[late][::50], arm)
+        mu, ts = _lag(cfg["actuator"]["time_constant"]), float(cfg["sim"]["dt"])
+        for a in (1, 2):
+            j = 3 * (a - 1)
+            amp, top, omega = cycle_of(t[late], df[f"s{a}1"].to_numpy()[late])
+            k = float(cfg["controller"]["k"][0])
+            p_amp, p_omega = relay_lag_cycle(float(g[j]), k, ts, mu)
+            rows.append({"check": "harmonic balance", "controller": str(r["controller"]), "mu": mu, "joint": f"{a}1",
+                         "amplitude": amp, "amplitude_predicted": p_amp, "omega": omega, "omega_predicted": p_omega,
+                         "amplitude_agreement": amp / p_amp - 1.0,
+                         "omega_agreement": omega / p_omega - 1.0})  # fmt: skip
+            table.rows.append([sig(mu * 1e3), sig(ts * 1e3), f"θ{a}1", f"{g[j]:.3g}", f"{p_amp:.3g}, {amp:.3g}",
+                               f"{100 * (amp / p_amp - 1):+.0f} %", f"{top:.3g}", f"{p_omega:.4g}, {omega:.4g}",
+                               f"{100 * (omega / p_omega - 1):+.0f} %"])  # fmt: skip
+    if not rows:
+        return [], []
+    da = [abs(r["amplitude_agreement"]) for r in rows]
+    dw = [abs(r["omega_agreement"]) for r in rows]
+    blocks: list[Block] = [
+        Heading(3, "Harmonic balance on the arm"),
+        Para(
+            "The sign law through the first-order motor lag μ, on joint 1 of each arm: the simulator has no joint "
+            "lock, but joint 1 is decoupled from the others in M (M12 = M13 = 0, MODEL §2), so with the model "
+            "cancelling the Coriolis and gravity terms its sliding variable is the single-joint loop "
+            "g / (s (μ s + 1)) of the harmonic balance, g = 1/M11 (here its mean over the run's second half, "
+            "where M11 moves by a few per cent with the other joints), the relay sampled every T_s and held "
+            "(a delay T_s / 2). Predicted: the describing function's amplitude and frequency "
+            "(relay_lag_cycle); measured over the run's second half: the amplitude of a sinusoid of the same RMS "
+            "(the first harmonic, what harmonic balance predicts; sup |s| beside it) and the frequency from the "
+            "mean time between sign changes."
+        ),
+        TableBlock(table),
+        Bullets(
+            [
+                f"Harmonic balance predicts the amplitude within {100 * max(da):.0f} % (median "
+                f"{100 * float(np.median(da)):.0f} %) and the frequency within {100 * max(dw):.0f} % (median "
+                f"{100 * float(np.median(dw)):.0f} %) over {len(rows)} joint-runs; on the single-joint loop the "
+                "coexisting sampled cycles spread 0.70 to 1.32 times the amplitude, 0.88 to 1.25 times the frequency "
+                "(tests/test_theory.py)."
+            ]
+        ),  # fmt: skip
+    ]
+    return blocks, rows
+
+
 def _mean_ci(x: np.ndarray, level: float = LEVEL) -> tuple[float, float]:
     """The mean and the half-width of its t-interval (0 for one value)."""
     from scipy import stats
@@ -466,10 +555,52 @@ def _layer(runs: pd.DataFrame, fig_dir: Path) -> tuple[list[Block], list[dict]]:
             ]
         ),  # fmt: skip
     ]
+    floor_table, floor_rows = _floors(runs)
+    if floor_table.rows:
+        blocks += [
+            Para(
+                "Where |e| ≤ ε / λ fails, the two floors apart: the same law without noise (block sampling_floor), "
+                "where only the sampling can break the band (inside the layer the sampled loop is s_{k+1} = "
+                "(1 − T_s g K / ε) s_k, which is no longer a contraction once T_s g K / ε > 2: the layer then "
+                "chatters as a relay of step T_s g K), and with the noise at T_s = 0.25 ms (block noise_floor), "
+                "where T_s g K / ε is four times lower and the noise is left: the law's s is made of the measured "
+                "angles, so the loop passes their noise (σ) to the true error."
+            ),
+            TableBlock(floor_table),
+        ]
+        rows += floor_rows
     if len(rows) >= 2:
-        fig = _layer_figure(rows, fig_dir / "theory_layer.png")
+        fig = _layer_figure([r for r in rows if r["check"] == "boundary layer"], fig_dir / "theory_layer.png")
         blocks.append(FigureBlock(fig.path, fig.title, fig.caption))
     return blocks, rows
+
+
+FLOORS = ("sampling_floor", "noise_floor")
+
+
+def _floors(runs: pd.DataFrame) -> tuple[Table, list[dict]]:
+    """The boundary layer's band without noise, and with noise at a shorter T_s (blocks :data:`FLOORS`)."""
+    t = Table(["block", "sensor", "T_s [ms]", "ε [rad/s]", "runs", "worst sup |s| / ε", "worst sup |e| / (ε / λ)",
+               "worst joint (e)"])  # fmt: skip
+    rows: list[dict] = []
+    sacc = [f"sacc{ij}" for ij in JOINTS]
+    eacc = [f"eacc{ij}" for ij in JOINTS]
+    for name in FLOORS:
+        block = _blocks(runs, name)
+        block = block[block["status"] == "ok"]
+        for eps, g in block.groupby(CFG + "controller.eps"):
+            eps = float(eps)
+            lams = np.tile(_lams(g, []), 2)
+            s_ratio = g[sacc].astype(float).to_numpy() / eps
+            e_ratio = g[eacc].astype(float).to_numpy() / layer_error_bound(eps, lams)
+            worst = JOINTS[int(np.argmax(e_ratio.max(axis=0)))]
+            sensor = ", ".join(sorted({str(x) for x in g.get("sensor", pd.Series(["?"])).dropna()}))
+            dt = float(g[CFG + "sim.dt"].astype(float).iloc[0])
+            t.rows.append([name, sensor, sig(dt * 1e3), sig(eps), str(len(g)), f"{s_ratio.max():.3g}",
+                           f"{e_ratio.max():.3g}", f"θ{worst}"])  # fmt: skip
+            rows.append({"check": "boundary layer floor", "block": name, "eps": eps, "runs": len(g),
+                         "s_worst": float(s_ratio.max()), "e_worst": float(e_ratio.max())})  # fmt: skip
+    return t, rows
 
 
 def _sigma_note(ok: pd.DataFrame, rows: list[dict]) -> str:
@@ -760,7 +891,7 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
     present = [(c, b) for c, b in present if not b.empty]
     from dualarm.report import invariance
 
-    others = (LAYER, REACH, invariance.MATCHED, invariance.UNMATCHED)
+    others = (LAYER, REACH, RELAY, *FLOORS, invariance.MATCHED, invariance.UNMATCHED)
     if not present and all(_blocks(runs, b).empty for b in others):
         return [], pd.DataFrame()
     blocks: list[Block] = [
@@ -820,8 +951,9 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
     layer_blocks, layer_rows = _layer(runs, fig_dir)
     reach_blocks, reach_rows = _reach(res, fig_dir)
     dist_blocks, dist_rows = invariance.section(res, fig_dir)
-    blocks += layer_blocks + reach_blocks + dist_blocks
-    int_rows += layer_rows + reach_rows + dist_rows
+    relay_blocks, relay_rows = _relay(res)
+    blocks += relay_blocks + layer_blocks + reach_blocks + dist_blocks
+    int_rows += relay_rows + layer_rows + reach_rows + dist_rows
     used = pd.concat([b for _, b in present] + [_blocks(runs, b) for b in others])
     lost = used[used["status"] != "ok"]
     if len(lost):
@@ -834,6 +966,7 @@ __all__ = [
     "Check",
     "Slope",
     "layer_error_bound",
+    "cycle_of",
     "loglog_slope",
     "reaching_bound",
     "reaching_time",
