@@ -103,15 +103,20 @@ def test_the_help_names_every_controller_and_gives_every_value_its_unit():
 
 
 def _count(overrides: list[str]) -> int:
-    """Jobs of one multirun block, counted from its overrides: comma lists and range(a,b) multiply."""
+    """Jobs of one multirun block, counted from its overrides: comma lists (of values, or of lists
+    such as ``[0,1],[2,3]``: the commas outside brackets) and range(a,b) multiply."""
     n = 1
     for o in overrides:
         value = o.split("=", 1)[1]
         hit = re.fullmatch(r"range\((-?\d+),\s*(-?\d+)\)", value)
         if hit:
             n *= int(hit.group(2)) - int(hit.group(1))
-        elif "," in value and not value.startswith("["):
-            n *= len(value.split(","))
+            continue
+        depth, items = 0, 1
+        for ch in value:
+            depth += (ch == "[") - (ch == "]")
+            items += ch == "," and depth == 0
+        n *= items
     return n
 
 
