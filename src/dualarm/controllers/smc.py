@@ -66,7 +66,8 @@ def _tuned(p: dict[str, float]) -> dict:
 
 
 #: dualarm-tune's search space: one surface slope and one switching gain for every joint, and
-#: the boundary layer (inert for ``sign``), around the defaults (30 1/s, 1 N m, 0.05 rad/s); lam T_s <= 0.2.
+#: the boundary layer (inert for ``sign`` and ``implicit``), around the defaults (30 1/s, 1 N m,
+#: 0.05 rad/s); lam T_s <= 0.2.
 TUNING = Tuning({"lam": (5.0, 200.0, True), "k": (0.05, 5.0, True), "eps": (0.005, 0.5, True)}, _tuned,
                 ("lam", "k", "eps"))  # fmt: skip
 

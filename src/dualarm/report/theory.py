@@ -880,7 +880,8 @@ def _reach_figure(traces: dict, path: Path):
     _letter(ax, 0)
     return _done(
         fig, path, "Reaching the surface from the initial offset (arm 1, joint 1, exact model)",
-        "The law's sliding variable; the dotted lines mark the measured reaching times.",
+        "The law's sliding variable; the dotted lines mark the measured reaching times (super-twisting: "
+        "its convergence).",
     )  # fmt: skip
 
 
