@@ -406,6 +406,10 @@ def _implicit_table(ts: pd.DataFrame) -> tuple[Table, list[str]]:
 
 
 RELAY = "relay_joint"
+#: Harmonic balance "holds" on the arm within the spread of the sampled relay's coexisting cycles on
+#: the single-joint loop, which a single sinusoid cannot tell apart: 0.70 to 1.32 times the amplitude,
+#: 0.88 to 1.25 times the frequency (tests/test_theory.py).
+HB_SPREAD = (0.35, 0.30)
 
 
 def cycle_of(t: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
@@ -437,7 +441,8 @@ def _relay(res: Results) -> tuple[list[Block], list[dict]]:
     from dualarm.params import ArmConfig
 
     table = Table(["μ [ms]", "T_s [ms]", "joint", "g = 1/M11 [1/(kg·m²)]", "amplitude: predicted, measured [rad/s]",
-                   "agreement", "sup |s| [rad/s]", "ω: predicted, measured [rad/s]", "agreement"])  # fmt: skip
+                   "agreement", "sup |s| [rad/s]", "ω: predicted, measured [rad/s]", "agreement",
+                   "verdict"])  # fmt: skip
     rows = []
     for _, r in block.sort_values("run_dir").iterrows():
         if not res.has_timeseries(str(r["run_dir"])):
@@ -458,9 +463,11 @@ def _relay(res: Results) -> tuple[list[Block], list[dict]]:
                          "amplitude": amp, "amplitude_predicted": p_amp, "omega": omega, "omega_predicted": p_omega,
                          "amplitude_agreement": amp / p_amp - 1.0,
                          "omega_agreement": omega / p_omega - 1.0})  # fmt: skip
+            held = abs(amp / p_amp - 1.0) <= HB_SPREAD[0] and abs(omega / p_omega - 1.0) <= HB_SPREAD[1]
+            rows[-1]["verdict"] = "holds" if held else "departs"
             table.rows.append([sig(mu * 1e3), sig(ts * 1e3), f"θ{a}1", f"{g[j]:.3g}", f"{p_amp:.3g}, {amp:.3g}",
                                f"{100 * (amp / p_amp - 1):+.0f} %", f"{top:.3g}", f"{p_omega:.4g}, {omega:.4g}",
-                               f"{100 * (omega / p_omega - 1):+.0f} %"])  # fmt: skip
+                               f"{100 * (omega / p_omega - 1):+.0f} %", rows[-1]["verdict"]])  # fmt: skip
     if not rows:
         return [], []
     da = [abs(r["amplitude_agreement"]) for r in rows]
@@ -472,11 +479,12 @@ def _relay(res: Results) -> tuple[list[Block], list[dict]]:
             "lock, but joint 1 is decoupled from the others in M (M12 = M13 = 0, MODEL §2), so with the model "
             "cancelling the Coriolis and gravity terms its sliding variable is the single-joint loop "
             "g / (s (μ s + 1)) of the harmonic balance, g = 1/M11 (here its mean over the run's second half, "
-            "where M11 moves by a few per cent with the other joints), the relay sampled every T_s and held "
+            "as M11 moves with joints 2 and 3), the relay sampled every T_s and held "
             "(a delay T_s / 2). Predicted: the describing function's amplitude and frequency "
             "(relay_lag_cycle); measured over the run's second half: the amplitude of a sinusoid of the same RMS "
             "(the first harmonic, what harmonic balance predicts; sup |s| beside it) and the frequency from the "
-            "mean time between sign changes."
+            "mean time between sign changes. The verdict holds within the spread of the coexisting sampled cycles "
+            f"on the single-joint loop (±{HB_SPREAD[0]:.0%} on the amplitude, ±{HB_SPREAD[1]:.0%} on the frequency)."
         ),
         TableBlock(table),
         Bullets(
