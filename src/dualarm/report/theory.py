@@ -10,10 +10,13 @@ lag swept), ``layer`` or ``reach``. From the metrics rows (and, for reaching, th
   (sign SMC 1, super-twisting 2, Levant 2007);
 - that the integration step does not matter (block ``integrator``: the same T_s, other substeps);
 - the implicit sign SMC beside the explicit one and the boundary layer: ISE and chattering per T_s;
+- harmonic balance on the arm (block ``relay_joint``): joint 1's chattering through the motor lag
+  against the describing function's amplitude and frequency;
 - the boundary layer's band (block ``layer``): sup |s| against eps and sup |e| against eps / lam over
   the seeds, and the ISE against chattering as eps varies;
 - reaching (block ``reach``, from the runs' time series): joint 1's time to the surface against
-  Slotine and Li's bound.
+  Slotine and Li's bound, and super-twisting's convergence time against Moreno and Osorio's;
+- matched and unmatched disturbances (blocks ``matched``, ``unmatched``: :mod:`dualarm.report.invariance`).
 
 Each check has a figure, a fitted value with its interval and a verdict: *holds* when the
 interval contains the theory's order, *departs* otherwise.
@@ -402,6 +405,101 @@ def _implicit_table(ts: pd.DataFrame) -> tuple[Table, list[str]]:
     return t, notes
 
 
+RELAY = "relay_joint"
+#: Harmonic balance "holds" on the arm within the spread of the sampled relay's coexisting cycles on
+#: the single-joint loop, which a single sinusoid cannot tell apart: 0.70 to 1.32 times the amplitude,
+#: 0.88 to 1.25 times the frequency (tests/test_theory.py).
+HB_SPREAD = (0.35, 0.30)
+
+
+def cycle_of(t: np.ndarray, s: np.ndarray) -> tuple[float, float, float]:
+    """A chattering cycle's amplitude and frequency from samples of s over whole cycles.
+
+    Returns the first harmonic's amplitude as a sinusoid's, 2^(1/2) times the RMS about the mean
+    [rad/s] (what harmonic balance predicts), the largest |s| [rad/s], and the frequency [rad/s] from
+    the mean time between sign changes (half a period); NaN without two sign changes.
+    """
+    s = np.asarray(s, dtype=float)
+    flips = np.flatnonzero(np.diff(np.sign(s)) != 0)
+    if len(flips) < 3:
+        return math.nan, math.nan, math.nan
+    half = float(np.mean(np.diff(t[flips])))
+    return math.sqrt(2.0) * float(np.std(s)), float(np.max(np.abs(s))), math.pi / half
+
+
+def _relay(res: Results) -> tuple[list[Block], list[dict]]:
+    """Harmonic balance on the arm (block ``relay_joint``): joint 1 of each arm under the sign law
+    through the motor lag, its chattering against :func:`relay_lag_cycle` with g = 1 / M11 along the run."""
+    import json
+
+    from dualarm.report.invariance import input_gains
+
+    block = _blocks(res.runs, RELAY)
+    block = block[block["status"] == "ok"]
+    if block.empty:
+        return [], []
+    from dualarm.params import ArmConfig
+
+    table = Table(["μ [ms]", "T_s [ms]", "joint", "g = 1/M11 [1/(kg·m²)]", "amplitude: predicted, measured [rad/s]",
+                   "agreement", "sup |s| [rad/s]", "ω: predicted, measured [rad/s]", "agreement",
+                   "verdict"])  # fmt: skip
+    rows = []
+    for _, r in block.sort_values("run_dir").iterrows():
+        if not res.has_timeseries(str(r["run_dir"])):
+            continue
+        cfg = json.loads(r["config_json"])
+        df = res.timeseries(str(r["run_dir"]))
+        t = df["t"].to_numpy()
+        late = t >= 0.5 * t[-1]
+        arm = ArmConfig(**{k: v for k, v in cfg["arm"].items() if k in ArmConfig.__dataclass_fields__})
+        g = input_gains(df[[f"q{ij}" for ij in JOINTS]].to_numpy()[late][::50], arm)
+        mu, ts = _lag(cfg["actuator"]["time_constant"]), float(cfg["sim"]["dt"])
+        for a in (1, 2):
+            j = 3 * (a - 1)
+            amp, top, omega = cycle_of(t[late], df[f"s{a}1"].to_numpy()[late])
+            k = float(cfg["controller"]["k"][0])
+            p_amp, p_omega = relay_lag_cycle(float(g[j]), k, ts, mu)
+            rows.append({"check": "harmonic balance", "controller": str(r["controller"]), "mu": mu, "joint": f"{a}1",
+                         "amplitude": amp, "amplitude_predicted": p_amp, "omega": omega, "omega_predicted": p_omega,
+                         "amplitude_agreement": amp / p_amp - 1.0,
+                         "omega_agreement": omega / p_omega - 1.0})  # fmt: skip
+            held = abs(amp / p_amp - 1.0) <= HB_SPREAD[0] and abs(omega / p_omega - 1.0) <= HB_SPREAD[1]
+            rows[-1]["verdict"] = "holds" if held else "departs"
+            table.rows.append([sig(mu * 1e3), sig(ts * 1e3), f"θ{a}1", f"{g[j]:.3g}", f"{p_amp:.3g}, {amp:.3g}",
+                               f"{100 * (amp / p_amp - 1):+.0f} %", f"{top:.3g}", f"{p_omega:.4g}, {omega:.4g}",
+                               f"{100 * (omega / p_omega - 1):+.0f} %", rows[-1]["verdict"]])  # fmt: skip
+    if not rows:
+        return [], []
+    da = [abs(r["amplitude_agreement"]) for r in rows]
+    dw = [abs(r["omega_agreement"]) for r in rows]
+    blocks: list[Block] = [
+        Heading(3, "Harmonic balance on the arm"),
+        Para(
+            "The sign law through the first-order motor lag μ, on joint 1 of each arm: the simulator has no joint "
+            "lock, but joint 1 is decoupled from the others in M (M12 = M13 = 0, MODEL §2), so with the model "
+            "cancelling the Coriolis and gravity terms its sliding variable is the single-joint loop "
+            "g / (s (μ s + 1)) of the harmonic balance, g = 1/M11 (here its mean over the run's second half, "
+            "as M11 moves with joints 2 and 3), the relay sampled every T_s and held "
+            "(a delay T_s / 2). Predicted: the describing function's amplitude and frequency "
+            "(relay_lag_cycle); measured over the run's second half: the amplitude of a sinusoid of the same RMS "
+            "(the first harmonic, what harmonic balance predicts; sup |s| beside it) and the frequency from the "
+            "mean time between sign changes. The verdict holds within the spread of the coexisting sampled cycles "
+            f"on the single-joint loop (±{HB_SPREAD[0]:.0%} on the amplitude, ±{HB_SPREAD[1]:.0%} on the frequency)."
+        ),
+        TableBlock(table),
+        Bullets(
+            [
+                f"Harmonic balance predicts the amplitude within {100 * max(da):.0f} % (median "
+                f"{100 * float(np.median(da)):.0f} %) and the frequency within {100 * max(dw):.0f} % (median "
+                f"{100 * float(np.median(dw)):.0f} %) over {len(rows)} joint-runs; on the single-joint loop the "
+                "coexisting sampled cycles spread 0.70 to 1.32 times the amplitude, 0.88 to 1.25 times the frequency "
+                "(tests/test_theory.py)."
+            ]
+        ),  # fmt: skip
+    ]
+    return blocks, rows
+
+
 def _mean_ci(x: np.ndarray, level: float = LEVEL) -> tuple[float, float]:
     """The mean and the half-width of its t-interval (0 for one value)."""
     from scipy import stats
@@ -432,7 +530,7 @@ def _layer(runs: pd.DataFrame, fig_dir: Path) -> tuple[list[Block], list[dict]]:
         eps = float(eps)
         lams = _lams(g, lam)
         s_ratio = g[sacc].astype(float).to_numpy() / eps
-        e_ratio = g[eacc].astype(float).to_numpy() / (eps / np.tile(lams, 2))
+        e_ratio = g[eacc].astype(float).to_numpy() / layer_error_bound(eps, np.tile(lams, 2))
         ise, ise_h = _mean_ci(g[ISE_COLS].astype(float).sum(axis=1).to_numpy())
         ch, ch_h = _mean_ci(g["chattering"].astype(float).to_numpy())
         rows.append({"check": "boundary layer", "eps": eps, "runs": len(g), "s_worst": float(s_ratio.max()),
@@ -465,10 +563,52 @@ def _layer(runs: pd.DataFrame, fig_dir: Path) -> tuple[list[Block], list[dict]]:
             ]
         ),  # fmt: skip
     ]
+    floor_table, floor_rows = _floors(runs)
+    if floor_table.rows:
+        blocks += [
+            Para(
+                "Where |e| ≤ ε / λ fails, the two floors apart: the same law without noise (block sampling_floor), "
+                "where only the sampling can break the band (inside the layer the sampled loop is s_{k+1} = "
+                "(1 − T_s g K / ε) s_k, which is no longer a contraction once T_s g K / ε > 2: the layer then "
+                "chatters as a relay of step T_s g K), and with the noise at T_s = 0.25 ms (block noise_floor), "
+                "where T_s g K / ε is four times lower and the noise is left: the law's s is made of the measured "
+                "angles, so the loop passes their noise (σ) to the true error."
+            ),
+            TableBlock(floor_table),
+        ]
+        rows += floor_rows
     if len(rows) >= 2:
-        fig = _layer_figure(rows, fig_dir / "theory_layer.png")
+        fig = _layer_figure([r for r in rows if r["check"] == "boundary layer"], fig_dir / "theory_layer.png")
         blocks.append(FigureBlock(fig.path, fig.title, fig.caption))
     return blocks, rows
+
+
+FLOORS = ("sampling_floor", "noise_floor")
+
+
+def _floors(runs: pd.DataFrame) -> tuple[Table, list[dict]]:
+    """The boundary layer's band without noise, and with noise at a shorter T_s (blocks :data:`FLOORS`)."""
+    t = Table(["block", "sensor", "T_s [ms]", "ε [rad/s]", "runs", "worst sup |s| / ε", "worst sup |e| / (ε / λ)",
+               "worst joint (e)"])  # fmt: skip
+    rows: list[dict] = []
+    sacc = [f"sacc{ij}" for ij in JOINTS]
+    eacc = [f"eacc{ij}" for ij in JOINTS]
+    for name in FLOORS:
+        block = _blocks(runs, name)
+        block = block[block["status"] == "ok"]
+        for eps, g in block.groupby(CFG + "controller.eps"):
+            eps = float(eps)
+            lams = np.tile(_lams(g, []), 2)
+            s_ratio = g[sacc].astype(float).to_numpy() / eps
+            e_ratio = g[eacc].astype(float).to_numpy() / layer_error_bound(eps, lams)
+            worst = JOINTS[int(np.argmax(e_ratio.max(axis=0)))]
+            sensor = ", ".join(sorted({str(x) for x in g.get("sensor", pd.Series(["?"])).dropna()}))
+            dt = float(g[CFG + "sim.dt"].astype(float).iloc[0])
+            t.rows.append([name, sensor, sig(dt * 1e3), sig(eps), str(len(g)), f"{s_ratio.max():.3g}",
+                           f"{e_ratio.max():.3g}", f"θ{worst}"])  # fmt: skip
+            rows.append({"check": "boundary layer floor", "block": name, "eps": eps, "runs": len(g),
+                         "s_worst": float(s_ratio.max()), "e_worst": float(e_ratio.max())})  # fmt: skip
+    return t, rows
 
 
 def _sigma_note(ok: pd.DataFrame, rows: list[dict]) -> str:
@@ -564,6 +704,88 @@ def reaching_bound(s0: float, m11: float, k: float, d: float, layer: float = 0.0
     return (abs(s0) - layer) * m11 / (k - d) if k > d else math.inf
 
 
+def layer_error_bound(eps: float, lam: float | np.ndarray) -> float | np.ndarray:
+    """``eps / lam``: the error's asymptotic bound once ``|s| <= eps`` [rad] (Slotine and Li, 1991, §7.2).
+
+    With ``s = lam e + de/dt``, ``e`` is ``s`` through the filter ``1 / (p + lam)``, whose gain on a
+    bounded input is ``1 / lam``: ``|e(t)| <= |e(t_r)| exp(-lam (t - t_r)) + eps / lam``.
+    """
+    return eps / np.asarray(lam, dtype=float) if np.ndim(lam) else eps / float(lam)
+
+
+def _sta_forms(k1: float, k2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Moreno and Osorio's quadratic forms P and Q of the super-twisting algorithm, in
+    zeta = (|x1|^(1/2) sign x1, x2): V = zeta' P zeta, dV/dt = -zeta' Q zeta / |x1|^(1/2)."""
+    p = 0.5 * np.array([[4.0 * k2 + k1 * k1, -k1], [-k1, 2.0]])
+    q = 0.5 * k1 * np.array([[2.0 * k2 + k1 * k1, -k1], [-k1, 1.0]])
+    return p, q
+
+
+def sta_decay_rate(k1: float, k2: float) -> tuple[float, float]:
+    """The rate gamma of ``dV/dt <= -gamma V^(1/2)`` for Moreno and Osorio's V, unperturbed.
+
+    Returns the exact one, the minimum over the directions of zeta of ``zeta' Q zeta / (|zeta_1|
+    (zeta' P zeta)^(1/2))`` (the inequality is homogeneous of degree 0 in zeta), and the published
+    estimate ``lambda_min(P)^(1/2) lambda_min(Q) / lambda_max(P)`` (Moreno and Osorio, "Strict Lyapunov
+    functions for the super-twisting algorithm", IEEE TAC 57(4), 2012), which is below it.
+    """
+    from scipy.optimize import minimize_scalar
+
+    p, q = _sta_forms(k1, k2)
+
+    def rate(theta: float) -> float:
+        z = np.array([math.cos(theta), math.sin(theta)])
+        return float(z @ q @ z) / (abs(z[0]) * math.sqrt(float(z @ p @ z)))
+
+    grid = np.linspace(-math.pi / 2 + 1e-6, math.pi / 2 - 1e-6, 2001)
+    k = int(np.argmin([rate(t) for t in grid]))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    exact = float(minimize_scalar(rate, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10}).fun)
+    lp, lq = np.linalg.eigvalsh(p), np.linalg.eigvalsh(q)
+    return exact, float(math.sqrt(lp[0]) * lq[0] / lp[-1])
+
+
+def sta_reaching_bound(k1: float, k2: float, x1: float, x2: float = 0.0, published: bool = False) -> float:
+    """Finite-time convergence bound of the unperturbed super-twisting algorithm [s].
+
+    ``dx1/dt = -k1 |x1|^(1/2) sign x1 + x2``, ``dx2/dt = -k2 sign x1`` reaches the origin within
+    ``2 V(x0)^(1/2) / gamma`` (:func:`sta_decay_rate`; ``published``: with the paper's gamma). On the
+    arm with the exact model, x1 = s and x2 = -w (the law's integral state, 0 at the start).
+
+    Parameters
+    ----------
+    k1 : float
+        [(rad/s)^(1/2) / s]
+    k2 : float
+        [rad/s^3]
+    x1, x2 : float
+        The initial state [rad/s], [rad/s^2].
+    """
+    p, _ = _sta_forms(k1, k2)
+    z = np.array([math.copysign(math.sqrt(abs(x1)), x1), x2])
+    exact, paper = sta_decay_rate(k1, k2)
+    return 2.0 * math.sqrt(float(z @ p @ z)) / (paper if published else exact)
+
+
+def settling_time(t: np.ndarray, s: np.ndarray, band: float) -> float:
+    """The time from ``t[0]`` after which ``|s| <= band`` for good [s] (NaN if it never settles;
+    interpolated linearly at the last exit)."""
+    s = np.abs(np.asarray(s, dtype=float))
+    out = np.flatnonzero(s > band)
+    if not out.size:
+        return 0.0
+    k = int(out[-1])
+    if k == len(s) - 1:
+        return math.nan
+    a, b = s[k] - band, s[k + 1] - band
+    return float(t[k] - t[0] + (t[k + 1] - t[k]) * a / (a - b))
+
+
+#: Super-twisting has converged when |s| stays below this share of |s(0)| (above the sampled
+#: loop's O(T_s^2) band: 1e-4 rad/s at 1 ms against 6e-4 here).
+STA_SETTLED = 1e-3
+
+
 def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
     """Reaching from an initial offset (block ``reach``, with time series): joint 1 of each arm."""
     import json
@@ -576,6 +798,7 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
     from dualarm.params import ArmConfig
 
     t_rows = []
+    sta_paper = None
     table = Table(["Controller", "model", "joint", "s(0) [rad/s]", "measured [ms]", "bound [ms]", "ratio", "verdict"])
     traces = {}
     for _, r in block.sort_values(["controller", "run_dir"]).iterrows():
@@ -593,12 +816,17 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
         for a in (1, 2):
             s = df[f"s{a}1"].to_numpy()
             layer = float(c.get("eps", 0.0)) if c.get("switching") == "sat" else 0.0
-            got = reaching_time(t, s, layer)
+            sta = c["kind"] == "sta"
+            # super-twisting's bound is on its convergence to s = ds/dt = 0, so its time is when s settles
+            got = settling_time(t, s, STA_SETTLED * abs(s[0])) if sta else reaching_time(t, s, layer)
             # the largest M11 on the way (the slowest rate K / M11), up to the sample past the reaching
             upto = int(np.searchsorted(t, t[0] + got, side="right")) + 1 if math.isfinite(got) else len(t)
             q = df[[f"q{a}{j}" for j in (1, 2, 3)]].to_numpy()[:upto]
             m11 = max(float(mass_matrix(qk, arm)[0, 0]) for qk in q)
             bound = reaching_bound(s[0], m11, float(c["k"][0]), d, layer) if c["kind"] == "smc" else math.nan
+            if sta and exact:  # unperturbed but for the hold's O(T_s): x1 = s, x2 = -w = 0 at the start
+                bound = sta_reaching_bound(float(c["k1"][0]), float(c["k2"][0]), float(s[0]))
+                sta_paper = sta_reaching_bound(float(c["k1"][0]), float(c["k2"][0]), float(s[0]), published=True)
             ratio = got / bound if math.isfinite(bound) and bound > 0 else math.nan
             said = "—" if not math.isfinite(ratio) else ("holds" if ratio <= 1.0 else "departs")
             model = ("exact" if exact else "model error") + (f" (D = {d:.3g} N·m)" if c["kind"] == "smc" else "")
@@ -620,8 +848,18 @@ def _reach(res: Results, fig_dir: Path) -> tuple[list[Block], list[dict]]:
             "(|s(0)| − ε) / η with η = (K − D) / M11, M11 its largest on the way (D: the bound of the torque the "
             "model misses: the zero-order hold's λ K T_s / 2, as the model torque M̂ λ ė ramps at λ K during "
             f"reaching and is held a period, plus the documented {MODEL_ERROR_TORQUE:g} N·m under the model error). "
-            "Super-twisting has no such bound here (its reaching depends on its integral state): its time is "
-            "measured only."
+            "Super-twisting's time is its convergence, when |s| stays below "
+            f"{STA_SETTLED:g} |s(0)|, against the finite-time bound 2 V(x₀)^½ / γ of Moreno and Osorio's Lyapunov "
+            "function V = ζᵀPζ, ζ = (|s|^½ sign s, −w), with the exact model (x₂ = −w = 0 at the start; the hold's "
+            "O(T_s) perturbation neglected) and γ the exact minimum over ζ's directions of −V̇ / V^½. Under the model "
+            "error the perturbation's rate bound the gains were set against (L = 100 rad/s³, "
+            "dualarm.controllers.sta) leaves this V's perturbed decay form indefinite: no bound, the time measured."
+            + (
+                f" Their published γ = λ_min(P)^½ λ_min(Q) / λ_max(P) gives {sig(sta_paper)} s for the same start, "
+                "conservative by orders of magnitude."
+                if sta_paper is not None
+                else ""
+            )
         ),
         TableBlock(table),
     ]
@@ -650,7 +888,8 @@ def _reach_figure(traces: dict, path: Path):
     _letter(ax, 0)
     return _done(
         fig, path, "Reaching the surface from the initial offset (arm 1, joint 1, exact model)",
-        "The law's sliding variable; the dotted lines mark the measured reaching times.",
+        "The law's sliding variable; the dotted lines mark the measured reaching times (super-twisting: "
+        "its convergence).",
     )  # fmt: skip
 
 
@@ -659,7 +898,10 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
     runs = res.runs
     present = [(c, _blocks(runs, c.prefix)) for c in CHECKS]
     present = [(c, b) for c, b in present if not b.empty]
-    if not present and _blocks(runs, LAYER).empty and _blocks(runs, REACH).empty:
+    from dualarm.report import invariance
+
+    others = (LAYER, REACH, RELAY, *FLOORS, invariance.MATCHED, invariance.UNMATCHED)
+    if not present and all(_blocks(runs, b).empty for b in others):
         return [], pd.DataFrame()
     blocks: list[Block] = [
         Heading(2, "Sliding-mode theory, checked"),
@@ -717,9 +959,11 @@ def section(res: Results, fig_dir: Path) -> tuple[list[Block], pd.DataFrame]:
                        FigureBlock(fig.path, fig.title, fig.caption)]  # fmt: skip
     layer_blocks, layer_rows = _layer(runs, fig_dir)
     reach_blocks, reach_rows = _reach(res, fig_dir)
-    blocks += layer_blocks + reach_blocks
-    int_rows += layer_rows + reach_rows
-    used = pd.concat([b for _, b in present] + [_blocks(runs, LAYER), _blocks(runs, REACH)])
+    dist_blocks, dist_rows = invariance.section(res, fig_dir)
+    relay_blocks, relay_rows = _relay(res)
+    blocks += relay_blocks + layer_blocks + reach_blocks + dist_blocks
+    int_rows += relay_rows + layer_rows + reach_rows + dist_rows
+    used = pd.concat([b for _, b in present] + [_blocks(runs, b) for b in others])
     lost = used[used["status"] != "ok"]
     if len(lost):
         blocks.append(Para(f"{len(lost)} run(s) of these blocks did not end ok and are left out of the fits."))
@@ -730,10 +974,15 @@ __all__ = [
     "CHECKS",
     "Check",
     "Slope",
+    "layer_error_bound",
+    "cycle_of",
     "loglog_slope",
     "reaching_bound",
     "reaching_time",
     "relay_lag_cycle",
     "section",
+    "settling_time",
+    "sta_decay_rate",
+    "sta_reaching_bound",
     "verdict",
 ]
