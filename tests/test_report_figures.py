@@ -1,9 +1,10 @@
 """Every figure of a report, rendered and measured: nothing covers data, nothing runs together, it fits a paper.
 
-Two small studies are simulated (0.5 s runs) and reported: one of the paper's scenarios (SMC and PD,
-the payload step, the paper's noise, seeds of encoder noise, a sweep of smc_sat's boundary layer), and
+Three small studies are simulated (0.5 s runs) and reported: one of the paper's scenarios (SMC and PD,
+the payload step, the paper's noise, seeds of encoder noise, a sweep of smc_sat's boundary layer),
 one the paper never ran (computed torque, super-twisting and smc_sat on the square under encoder noise,
-over seeds). Every figure the reports draw is kept (:func:`dualarm.report.figures.capture`) and checked
+over seeds), and an object-level one (the adaptive and the fixed squeeze under a 10 N payload step).
+Every figure the reports draw is kept (:func:`dualarm.report.figures.capture`) and checked
 from matplotlib's own extents, in display coordinates after a draw:
 
 - no two texts overlap (tick labels, axis labels, titles, panel letters, legends, offset texts), and
@@ -44,10 +45,14 @@ PAD = 0.5  # [px] two boxes that only touch do not overlap: text extents are rou
 def _cfg(path="circle", controller="smc", disturbance="none", noise="ideal", seed=0, **ctrl) -> Config:
     kinds = {"smc": dict(kind="smc", name="smc", switching="sign"), "pd": dict(kind="pd", name="pd"),
              "smc_sat": dict(kind="smc", name="smc_sat", switching="sat"), "ctc": dict(kind="ctc", name="ctc"),
-             "sta": dict(kind="sta", name="sta")}  # fmt: skip
+             "sta": dict(kind="sta", name="sta"),
+             "object_impedance": dict(kind="object_impedance", name="object_impedance"),
+             "object_impedance_adaptive": dict(kind="object_impedance", name="object_impedance_adaptive",
+                                               squeeze="adaptive")}  # fmt: skip
     noises = {"ideal": dict(name="ideal"), "encoder": dict(name="encoder", sigma=1e-4, velocity="filtered_difference"),
               "gaussian_paper": dict(name="gaussian_paper", sigma=0.07, velocity="filtered_difference")}  # fmt: skip
-    dist = (dict(kind="payload_step", payload_step_weight=1.0, payload_step_time=0.25) if disturbance == "payload_step"
+    weight = {"payload_step": 1.0, "payload_step_10N": 10.0}.get(disturbance)
+    dist = (dict(kind="payload_step", payload_step_weight=weight, payload_step_time=0.25) if weight
             else dict(name="none"))  # fmt: skip
     return Config().replace(path=dict(name=path, kind=path), controller={**kinds[controller], **ctrl},
                             disturbance=dist, sensor=noises[noise], sim=dict(duration=DURATION, seed=seed))  # fmt: skip
@@ -73,7 +78,9 @@ def drawn(tmp_path_factory) -> dict[str, tuple[list[Figure], list[str]]]:
     paper += [("chattering_eps", dict(controller="smc_sat", eps=e)) for e in (0.02, 0.05, 0.2)]
     other = [("seeds_square_ctc_sta", dict(path="square", controller=c, noise="encoder", seed=s))
              for c in ("ctc", "sta", "smc_sat") for s in (0, 1, 2)]  # fmt: skip
-    for name, specs in (("paper_table2", paper), ("own_study", other)):
+    squeeze = [("squeeze_with_load", dict(controller=c, disturbance="payload_step_10N", noise="encoder"))
+               for c in ("object_impedance_adaptive", "object_impedance")]  # fmt: skip
+    for name, specs in (("paper_table2", paper), ("own_study", other), ("object_level", squeeze)):
         root = base / name
         _study(root, specs)
         with capture() as figs:
@@ -230,10 +237,12 @@ def _title(ax: Axes) -> str:
     return ax._left_title.get_text() or ax.title.get_text()
 
 
-@pytest.mark.parametrize("study", ["paper_table2", "own_study"])
+@pytest.mark.parametrize("study", ["paper_table2", "own_study", "object_level"])
 def test_no_figure_covers_its_data_or_runs_its_texts_together(drawn, study):
     figs, names = drawn[study]
-    assert len(figs) >= (10 if study == "paper_table2" else 3)  # every figure of the report was kept
+    assert len(figs) >= (10 if study == "paper_table2" else 3 if study == "own_study" else 1)  # all kept
+    if study == "object_level":  # the squeeze rising with the load is among them
+        assert any(_title(fig.axes[0]).startswith("(a) the load") for fig in figs)
     found = {}
     for fig in figs:
         got = problems(fig, names)

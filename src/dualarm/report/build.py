@@ -230,7 +230,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path, say: Any = None) -> tu
     if cells:
         paper += _table2_blocks(t2, comps)
     theory_blocks, theory_table = theory_section(res, fig_dir)  # sliding-mode theory checked (MODEL §13)
-    obj_blocks, obj_table = object_level_section(res)  # the internal force, where object-level control ran
+    obj_blocks, obj_table = object_level_section(res, fig_dir)  # the internal force, where object-level control ran
     general = theory_blocks + summary_blocks + obj_blocks + cmp_blocks + mc_blocks
     blocks += (paper + general) if paper else general
     if findings:
