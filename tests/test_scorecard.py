@@ -108,3 +108,58 @@ def test_a_study_of_settings_judges_each_and_names_the_flips(tmp_path):
     # not a study of settings (no ideal one): no section
     alone = runs[runs["scenario"].str.startswith("servo")]
     assert settings(alone) == {} and section(Res(alone), tmp_path)[0] == []
+
+
+def _object_runs(ee_square_mm: float = 0.15, squeeze_n: float = 0.006, n: int = 30) -> pd.DataFrame:
+    """The paper's runs (SMC's squeeze error 0.2 N) and, on the same seeds, object_impedance (fixed squeeze), its
+    adaptive squeeze, CTC and tuned CTC on the circle and the square: known squeeze and end-effector errors."""
+    rng = np.random.default_rng(2)
+    rows = []
+    values = {  # controller: (squeeze RMS error [N], worst end-effector error [mm], squeeze option)
+        "object_impedance": (squeeze_n, 0.15, "fixed"),
+        "object_impedance_adaptive": (0.2, 0.15, "adaptive"),  # its squeeze leaves 5 N on purpose
+        "ctc": (0.02, 0.75, None),
+        "ctc_tuned": (0.11, 0.2, None),
+    }
+    for seed in range(n):
+        for path in ("circle", "square"):
+            for ctrl, (sq, ee, squeeze) in values.items():
+                if ctrl.startswith("object_") and path == "square":
+                    ee = ee_square_mm
+                rows.append({**CHOICE, "controller": ctrl, "path": path, "disturbance": "none", "seed": seed,
+                             "status": "ok", "squeeze_rms_N": sq * (1 + 0.05 * rng.standard_normal()),
+                             "ee_max_mm": ee * (1 + 0.05 * rng.standard_normal()),
+                             "cfg.controller.squeeze": squeeze})  # fmt: skip
+    return pd.concat([_runs(n=n), pd.DataFrame(rows)], ignore_index=True)
+
+
+def test_the_object_level_targets_are_judged_on_paired_seeds_and_flip_with_the_evidence():
+    from dualarm.report.scorecard import object_claims
+
+    v = _verdicts(object_claims(_object_runs()))
+    for path in ("circle", "square"):
+        assert v[("object_impedance holds the internal force to 0.01 N RMS", path)] == "holds"
+        assert v[("object_impedance's squeeze RMS error is below CTC's", path)] == "holds"
+        assert v[("object_impedance's squeeze RMS error is below SMC's", path)] == "holds"
+        assert v[("object_impedance tracks at least as well as tuned CTC (worst end-effector error)", path)] == "holds"
+        # the adaptive squeeze: judged on its tracking only (its squeeze error is against the fixed set point)
+        assert ("object_impedance_adaptive holds the internal force to 0.01 N RMS", path) not in v
+        assert v[("object_impedance_adaptive tracks at least as well as tuned CTC (worst end-effector error)",
+                  path)] == "holds"  # fmt: skip
+    # the square's worst error three times tuned CTC's, and a squeeze error twice the bound: both fail
+    v = _verdicts(object_claims(_object_runs(ee_square_mm=0.6, squeeze_n=0.02)))
+    assert v[("object_impedance tracks at least as well as tuned CTC (worst end-effector error)", "square")] == "fails"
+    assert v[("object_impedance tracks at least as well as tuned CTC (worst end-effector error)", "circle")] == "holds"
+    assert v[("object_impedance holds the internal force to 0.01 N RMS", "circle")] == "fails"
+    # too few seeds: no verdict
+    assert all(c.verdict.startswith("inconclusive") for c in object_claims(_object_runs(n=3)))
+
+
+def test_the_object_level_card_leaves_the_papers_card_as_it_was():
+    from dualarm.report.scorecard import object_claims
+
+    alone, mixed = claims(_runs()), claims(_object_runs())
+    assert [(c.claim, c.scenario, c.p_holm, c.verdict) for c in alone] == [
+        (c.claim, c.scenario, c.p_holm, c.verdict) for c in mixed
+    ]
+    assert object_claims(_runs()) == []  # no object-level law: no card

@@ -28,6 +28,18 @@ Tests, chosen for each claim's form (all two-sided, so that "fails" is a finding
 - *robust to the paper's noise*: the share of the paper's-noise runs (σ² = 0.005 rad²) where
   SMC lost the object; fails when the Wilson interval's lower end is above 5 %, holds when its
   upper end is below. p: an exact binomial test against 5 %.
+
+**Object-level control against joint-space control** (:func:`object_claims`, docs/model.md §14):
+where a folder holds an object-level law (:data:`OBJECT_LAWS`) and the joint-space laws over the
+same seeds on the circle and the square, its targets are judged the same way, as a card of their
+own (Holm across it, so that the paper's card keeps its verdicts):
+
+- *the internal force to 0.01 N RMS*: a one-sample t-test of the per-seed squeeze RMS error
+  against :data:`OBJECT_SQUEEZE_BOUND_N`;
+- *the squeeze RMS error below CTC's, below SMC's*: Wilcoxon on the paired differences; effect:
+  the geometric mean of the ratios;
+- *tracking no worse than tuned computed torque*: Wilcoxon on the paired worst end-effector
+  errors; holds when the object-level law's are lower, fails when higher.
 """
 
 from __future__ import annotations
@@ -46,6 +58,10 @@ ALPHA = 0.05
 MIN_PAIRS = 6
 EE_BOUND_MM = 1.0
 SQUEEZE_BOUND_N = 0.5
+#: The object-level laws the second card judges, and the joint-space laws they are compared with.
+OBJECT_LAWS = ("object_impedance", "object_impedance_adaptive")
+#: [N] The object-level target: half the best joint-space law's squeeze RMS error (CTC's 0.02 N).
+OBJECT_SQUEEZE_BOUND_N = 0.01
 
 
 @dataclass
@@ -249,6 +265,78 @@ def claims(runs: pd.DataFrame, base: dict[str, str] | None = None) -> list[Claim
     return out
 
 
+def _paired(a: pd.DataFrame, b: pd.DataFrame, col: str, claim: str, scenario: str, unit: str, who: str) -> Claim | None:
+    """``a`` below ``b`` on ``col``, paired by seed (Wilcoxon, two-sided); None with fewer than two pairs."""
+    common = a.index.intersection(b.index)
+    if len(common) < 2 or col not in a.columns:
+        return None
+    x, y = a.loc[common, col].to_numpy(float), b.loc[common, col].to_numpy(float)
+    d = x - y
+    _, _, lo, hi = stats.mean_ci(d)
+    ratio = float(np.exp(np.mean(np.log(x / y))))
+    return Claim(claim, scenario, len(common), f"median of the differences {sig(float(np.median(d)))} {unit}",
+                 f"{sig(lo)} … {sig(hi)} {unit}", f"{sig(ratio)}× {who}'s (geometric mean)",
+                 stats.wilcoxon_p(d, MIN_PAIRS), 1 if np.median(d) < 0 else -1, estimate_value=float(np.median(d)),
+                 estimate_unit=unit, ci_low=lo, ci_high=hi, ci_unit=unit, effect_value=ratio,
+                 effect_unit=f"ratio to {who}")  # fmt: skip
+
+
+def object_claims(runs: pd.DataFrame, base: dict[str, str] | None = None) -> list[Claim]:
+    """The object-level targets (see the module docstring), judged as one card; empty without an object-level law.
+
+    ``base``: as :func:`claims` takes it. Rows per law of :data:`OBJECT_LAWS` and path (circle,
+    square) present: the squeeze RMS error against :data:`OBJECT_SQUEEZE_BOUND_N`, against CTC's and
+    SMC's (for a law with the fixed squeeze: the metric is the error against it), and the worst
+    end-effector error against tuned CTC's; a comparison needs both laws' runs.
+    """
+    base = BASE if base is None else base
+    out: list[Claim] = []
+    for law in OBJECT_LAWS:
+        for path in ("circle", "square"):
+            a = _ok(_cell(runs, law, path, "none", base))
+            if len(a) < 2:
+                continue
+            fixed = "cfg.controller.squeeze" not in a.columns or (a["cfg.controller.squeeze"] == "fixed").all()
+            if not fixed:  # squeeze_rms_N is the error against the task's squeeze, which it leaves on purpose
+                c = _paired(a, _ok(_cell(runs, "ctc_tuned", path, "none", base)), "ee_max_mm",
+                            f"{law} tracks at least as well as tuned CTC (worst end-effector error)", path, "mm",
+                            "tuned CTC")  # fmt: skip
+                out += [c] if c is not None else []
+                continue
+            x = a["squeeze_rms_N"].to_numpy(float)
+            mean, _, lo, hi = stats.mean_ci(x)
+            bound = OBJECT_SQUEEZE_BOUND_N
+            out.append(
+                Claim(f"{law} holds the internal force to {sig(bound)} N RMS", path, len(x), f"mean {sig(mean)} N",
+                      f"{sig(lo)} … {sig(hi)} N", f"{sig(mean / bound)}× the bound", _ttest(x, bound),
+                      1 if mean < bound else -1, estimate_value=float(mean), estimate_unit="N", ci_low=lo,
+                      ci_high=hi, ci_unit="N", effect_value=float(mean / bound), effect_unit="of the bound")
+            )  # fmt: skip
+            for other, who in (("ctc", "CTC"), ("smc", "SMC")):
+                c = _paired(a, _ok(_cell(runs, other, path, "none", base)), "squeeze_rms_N",
+                            f"{law}'s squeeze RMS error is below {who}'s", path, "N", who)  # fmt: skip
+                if c is not None:
+                    out.append(c)
+            c = _paired(a, _ok(_cell(runs, "ctc_tuned", path, "none", base)), "ee_max_mm",
+                        f"{law} tracks at least as well as tuned CTC (worst end-effector error)", path, "mm",
+                        "tuned CTC")  # fmt: skip
+            if c is not None:
+                out.append(c)
+    if out:
+        usual = sensor_text(_based(runs, base)[lambda r: r["controller"].isin(OBJECT_LAWS)])
+        for c in out:
+            c.sensor = usual
+        _judge(out)
+    return out
+
+
+def _based(runs: pd.DataFrame, base: dict[str, str]) -> pd.DataFrame:
+    for column, value in base.items():
+        if column in runs.columns:
+            runs = runs[runs[column] == value]
+    return runs
+
+
 RATE_WORDS = {"ideal": "the true rate", "difference": "the backward difference"}
 
 
@@ -320,8 +408,11 @@ def section(res, nominal_only: dict[tuple[str, str], list[str]] | None = None) -
     (:func:`dualarm.report.population.nominal_only`, which judges with this module's claims).
     """
     card = claims(res.runs)
+    objects = object_claims(res.runs)
     if not card:
-        return [], pd.DataFrame()
+        if not objects:
+            return [], pd.DataFrame()
+        return _object_blocks(objects, 2), pd.DataFrame([{k: c.__dict__[k] for k in CSV_COLUMNS} for c in objects])
     only = nominal_only or {}
     counts = pd.Series([c.verdict.split(" (")[0] for c in card]).value_counts()
     blocks: list[Block] = [
@@ -350,4 +441,25 @@ def section(res, nominal_only: dict[tuple[str, str], list[str]] | None = None) -
                 "has the numbers)."
             )
         )
-    return blocks, pd.DataFrame([{k: c.__dict__[k] for k in CSV_COLUMNS} for c in card])
+    blocks += _object_blocks(objects)
+    return blocks, pd.DataFrame([{k: c.__dict__[k] for k in CSV_COLUMNS} for c in [*card, *objects]])
+
+
+def _object_blocks(card: list[Claim], level: int = 3) -> list[Block]:
+    """The object-level card's heading (at ``level``), sentence and table (nothing for an empty card)."""
+    if not card:
+        return []
+    counts = pd.Series([c.verdict.split(" (")[0] for c in card]).value_counts()
+    t = table(card)
+    t.header[0] = "Target (object-level control)"
+    return [
+        Heading(level, "Object-level control against joint-space control, judged"),
+        Para(
+            f"{len(card)} targets: {', '.join(f'{v} {k}' for k, v in counts.items())}. The object-level laws' "
+            f"squeeze against {sig(OBJECT_SQUEEZE_BOUND_N)} N RMS (half computed torque's), against computed torque's "
+            "and SMC's, and their worst end-effector error against tuned computed torque's, on runs paired by seed "
+            "as the paper's claims are; Holm's adjustment is across these rows (a card of their own); scorecard.csv "
+            "has them after the paper's (MODEL §14)."
+        ),
+        TableBlock(t),
+    ]
