@@ -65,6 +65,15 @@ def _expected(cfg: Config, qm, qdm, qr, qdr, qddr, fhat):
         rate = 2 * c.force_omega * ef + c.force_omega**2 * integral
     kk, cc = np.array([k_e, k_t, k_t]), np.array([c_e, c_t, c_t])
     a_rel = (-2.0 * rate - kk * (v[1] - v[0])) / cc
+    if c.tangential == "position":  # across the normal the relative position, by the object loop's law
+        e_r = (pr[1] - pr[0]) - (p[1] - p[0])
+        de_r = (vr[1] - vr[0]) - (v[1] - v[0])
+        if c.kind == "object_smc":
+            a_pos = ar[1] - ar[0] + lam * de_r + k * phi(de_r + lam * e_r, c.eps)
+        else:
+            a_pos = ar[1] - ar[0] + (np.asarray(c.damping) * de_r + np.asarray(c.stiffness) * e_r) / c.mass
+        a_rel[1:] = a_pos[1:]
+        integral[1:] = 0.0  # no force loop across the normal: its integrals stay where they were
     tau = np.zeros(6)
     for i, (a, half) in enumerate(zip(arms, (-0.5, 0.5), strict=True)):
         acc = np.linalg.solve(armmod.jacobian(qm[a], mdl), a_abs + half * a_rel - jd[i])
@@ -110,12 +119,15 @@ CASES = [
     (dict(OSMC, share=0.3, squeeze="adaptive"), {"uncertainty": "model_error"}),
     (dict(IMP, distribution="capacity"), {}),
     (dict(OSMC, distribution="peak_torque", squeeze="adaptive"), {"uncertainty": "model_error"}),
+    (dict(IMP, tangential="position"), {"uncertainty": "model_error"}),
+    (dict(OSMC, tangential="position", squeeze="adaptive"), {}),
 ]
 
 
 @pytest.mark.parametrize(("controller", "extra"), CASES, ids=["imp", "imp_share_model", "imp_adaptive", "smc",
                                                               "smc_share_adaptive_model", "imp_capacity",
-                                                              "smc_peak_adaptive_model"])  # fmt: skip
+                                                              "smc_peak_adaptive_model", "imp_position_model",
+                                                              "smc_position_adaptive"])  # fmt: skip
 def test_object_law_matches_its_formula(controller: dict, extra: dict) -> None:
     rng = np.random.default_rng(11)
     cfg = _cfg(controller)
@@ -225,6 +237,10 @@ def test_object_controllers_need_the_wrist_force_sensors() -> None:
         _cfg(dict(IMP, force_feedforward="desired"))
     with pytest.raises(ConfigError, match="share"):
         _cfg(dict(IMP, share=1.5))
+    with pytest.raises(ConfigError, match="controller.distribution"):  # position across: the grasp shares
+        _cfg(dict(IMP, tangential="position", distribution="capacity"))
+    with pytest.raises(ConfigError, match="controller.tangential"):
+        _cfg(dict(IMP, tangential="stiff"))
     assert dataclasses.is_dataclass(Config().replace(controller=OSMC).controller)
 
 
@@ -289,3 +305,27 @@ def test_a_load_distribution_moves_the_weight_and_never_the_squeeze(distribution
     tau_eq = np.array([out["share"][f"tau{ij}"][-1] for ij in schema.JOINTS])
     if distribution == "peak_torque":
         assert np.abs(tau).max() < np.abs(tau_eq).max()
+
+
+def test_holding_the_relative_position_across_the_normal_undoes_no_slip_and_keeps_the_squeeze() -> None:
+    """On the square a contact slides at the corners. With the force held across the normal, the
+    end-effectors' relative position moves by the slip and stays there (the loop restores the shares
+    at the new position); held in position, it returns to the reference's. The squeeze is the same."""
+    out = {}
+    for mode in ("force", "position"):
+        res = simulate(_cfg(dict(IMP, tangential=mode), path="square"))
+        assert res.status == "ok"
+        rel = np.stack([(res[f"ee2_{c}_ref"] - res[f"ee1_{c}_ref"]) - (res[f"ee2_{c}"] - res[f"ee1_{c}"])
+                        for c in "yz"], axis=1)  # fmt: skip
+        slip = max(res.metrics["slip1_mm"], res.metrics["slip2_mm"]) * 1e-3
+        out[mode] = (np.abs(rel[-1]).max(), slip, res.metrics["squeeze_rms_N"])
+    (rel_f, slip_f, sq_f), (rel_p, slip_p, sq_p) = out["force"], out["position"]
+    assert slip_f > 1e-4 and slip_p > 1e-4  # both slide at the corners (0.1 mm: far above round-off)
+    # force across: the final relative offset is the slip, to the tangential springs' share of it
+    # (the loop's residual over k_t = 5000 N/m is below 1 % of it at rest)
+    assert rel_f == pytest.approx(slip_f, rel=0.05)
+    # position across: back at the reference at rest (the loop's 60 rad/s error has decayed for 1 s)
+    assert rel_p < 1e-6
+    # the squeeze is regulated the same way in both: its RMS error within 10 % (the position loop
+    # changes the tangential forces, which the normal forces see only through m a_x)
+    assert sq_p == pytest.approx(sq_f, rel=0.1)

@@ -32,6 +32,15 @@ that minimises the largest joint torque ``|G^ + J_i^T f_i|`` of the two arms hol
 at the set point. Both keep each arm's share within its friction cone, ``mu (F_n,i - margin)``.
 The squeeze is the same whatever the choice.
 
+Across the normal (``tangential``): ``force`` regulates the tangential internal force to the
+shares above; ``position`` holds the end-effectors' relative position there to the reference's,
+``a_r = xdd_r,d + (D de_r + K e_r) / M_d`` on ``e_r = x_r,d - x_r`` (the object loop's law and
+gains; for object_smc its surface), and the shares fall where the grasp puts them (``share``
+at 0.5 is required). The squeeze is regulated along the normal either way: a hybrid of force
+and position control in the internal subspace. When a contact slides (at the square's corners),
+``force`` keeps the shares and lets the relative position move by the slip, for good;
+``position`` brings the end-effectors back, and the shares change by ``k_t`` times the slip.
+
 Squeeze: ``fixed`` holds the task's ``object.squeeze_force``; ``adaptive`` follows the load,
 the least ``f_int >= F_d`` with ``F_n,i >= |f_t,i| / mu + margin`` at both contacts
 (``F_n,1,2 = f_int +/- w_x / 2``, ``w_x = f_1,x + f_2,x`` the object's measured x force),
@@ -55,6 +64,8 @@ from dualarm.controllers import ControllerConfig, Tuning, Vec3, register
 from dualarm.params import ConfigError, _choice, _positive, _vec3
 
 SQUEEZE = ("fixed", "adaptive")
+#: What the relative motion across the normal holds: its force (the load's sharing) or its position.
+TANGENTIAL = ("force", "position")
 #: How the load across the normal is shared (docs/model.md §14).
 DISTRIBUTION = ("share", "capacity", "peak_torque")
 
@@ -71,11 +82,19 @@ class ObjectLevelConfig(ControllerConfig):
     mu: float = 1.5  # [-] friction coefficient the adaptive squeeze assumes
     squeeze_margin: float = 1.0  # [N] adaptive squeeze above |f_t| / mu
     squeeze_max: float = 15.0  # [N] adaptive squeeze's bound
+    tangential: str = "force"  # force (the shares, distribution) | position (the end-effectors' relative position)
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _choice(self, "controller", "squeeze", SQUEEZE)
         _choice(self, "controller", "distribution", DISTRIBUTION)
+        _choice(self, "controller", "tangential", TANGENTIAL)
+        if self.tangential == "position" and (self.distribution != "share" or self.share != 0.5):
+            raise ConfigError(
+                "controller.distribution",
+                "with tangential=position the grasp shares the load (the relative position is held, not the "
+                f"shares): must be share at 0.5, got {self.distribution!r} at {self.share!r}",
+            )
         _positive(self, "controller", "mu", "squeeze_max")
         _positive(self, "controller", "squeeze_margin", allow_zero=True)
         if not 0.0 <= self.share <= 1.0:
@@ -91,13 +110,13 @@ class ObjectLevelConfig(ControllerConfig):
         """Gains 1-5 of :mod:`dualarm.controllers.object_law`."""
         return [self.share, float(SQUEEZE.index(self.squeeze)), self.mu, self.squeeze_margin, self.squeeze_max]
 
-    def distribution_code(self) -> float:
-        """Gain 17 of :mod:`dualarm.controllers.object_law`."""
-        return float(DISTRIBUTION.index(self.distribution))
+    def distribution_code(self) -> list[float]:
+        """Gains 17-18 of :mod:`dualarm.controllers.object_law`: the distribution and the tangential mode."""
+        return [float(DISTRIBUTION.index(self.distribution)), float(TANGENTIAL.index(self.tangential))]
 
 
 def model(cfg: Any) -> np.ndarray:
-    """The controller's model of the object and the task (gains 18-23 of the law).
+    """The controller's model of the object and the task (gains 19-24 of the law).
 
     ``[m^, k_e, c_e, k_t, c_t, F_d]``: the payload it believes (``payload.mass`` times
     ``uncertainty.payload_scale``), the contact's stiffnesses and its dampers on that mass
@@ -139,11 +158,11 @@ class ObjectImpedanceConfig(ObjectLevelConfig):
 
 
 def pack(c: ObjectImpedanceConfig) -> np.ndarray:
-    """Gains 0-17 of :mod:`dualarm.controllers.object_law` (mode 0)."""
+    """Gains 0-18 of :mod:`dualarm.controllers.object_law` (mode 0)."""
     k = np.asarray(c.stiffness) / c.mass
     d = np.asarray(c.damping) / c.mass
     w = c.force_omega
-    return np.array([0.0, *c.common(), *k, *d, 0.0, 2.0 * w, w * w, 0.0, 0.0, c.distribution_code()], dtype=np.float64)
+    return np.array([0.0, *c.common(), *k, *d, 0.0, 2.0 * w, w * w, 0.0, 0.0, *c.distribution_code()], dtype=np.float64)
 
 
 def _tuned(p: dict[str, float]) -> dict:

@@ -17,7 +17,8 @@ Gains vector (``N_GAINS`` from the unit's ``pack``, then ``N_MODEL`` from its ``
 15     SMC: the force surface's boundary layer [N]
 16     SMC switching: 0 sign, 1 sat, 2 tanh
 17     load distribution: 0 the fixed share (gain 1), 1 by capacity, 2 least peak torque
-18-23  the model: payload mass [kg], contact k_e [N/m], c_e [N s/m], k_t [N/m], c_t [N s/m],
+18     relative motion across the normal: 0 its force (the load's sharing), 1 its position
+19-24  the model: payload mass [kg], contact k_e [N/m], c_e [N s/m], k_t [N/m], c_t [N s/m],
        the task's squeeze [N]
 =====  ==================================================================================
 
@@ -35,7 +36,7 @@ from dualarm.controllers.law import compiled_law, model_torques
 from dualarm.model import arm
 from dualarm.model.cache import drop_if_stale
 
-N_GAINS = 18
+N_GAINS = 19
 N_MODEL = 6
 M_MASS, M_KE, M_CE, M_KT, M_CT, M_SQ = range(N_GAINS, N_GAINS + N_MODEL)
 #: Relative tolerance of "on the cone": the plant puts a sliding contact's force on it to round-off.
@@ -236,6 +237,18 @@ def object_law(Ph, G, qm, qdm, qr, qdr, qddr, fhat, state, dt, tau, sv):
     if G[17] != 0.0:
         share = _share(Ph, G, qm, qdm, m1, m2, fhat, squeeze, wy, wz, a_abs)
     for c in range(3):
+        if c > 0 and G[18] != 0.0:
+            # across the normal, the end-effectors' relative position held to the reference's by the
+            # object loop's law: the shares of the load are then the grasp's, not a set point
+            e = (r2[c] - r1[c]) - (m2[c] - m1[c])
+            de = (r2[3 + c] - r1[3 + c]) - (m2[3 + c] - m1[3 + c])
+            ad = _acc(r2, qddr, 3, c) - _acc(r1, qddr, 0, c)
+            if sliding:
+                s = de + G[6 + c] * e
+                a_rel[c] = ad + G[6 + c] * de + G[9 + c] * _switch(G[16], s, G[12])
+            else:
+                a_rel[c] = ad + G[9 + c] * de + G[6 + c] * e
+            continue
         # the internal force: its set point, its measurement (the wrist sensors) and its loop
         if c == 0:
             fi_d = squeeze

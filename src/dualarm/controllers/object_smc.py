@@ -61,7 +61,7 @@ class ObjectSMCConfig(ObjectLevelConfig):
 
 
 def pack(c: ObjectSMCConfig) -> np.ndarray:
-    """Gains 0-17 of :mod:`dualarm.controllers.object_law` (mode 1)."""
+    """Gains 0-18 of :mod:`dualarm.controllers.object_law` (mode 1)."""
     return np.array(
         [
             1.0,
@@ -73,7 +73,7 @@ def pack(c: ObjectSMCConfig) -> np.ndarray:
             c.k_f,
             c.eps_f,
             float(SWITCHING.index(c.switching)),
-            c.distribution_code(),
+            *c.distribution_code(),
         ],
         dtype=np.float64,
     )
