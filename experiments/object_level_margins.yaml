@@ -7,7 +7,7 @@ description: |
   above the grasp's friction limit 2 mu F_n - m g = 5.2 N; the load-adaptive squeeze
   (object_impedance_adaptive, up to 15 N) raises it. Metrics only.
 margins:
-  controllers: [object_impedance, object_impedance_adaptive, object_smc, ctc, sta]
+  controllers: [object_impedance, object_impedance_adaptive, object_smc, object_impedance_hybrid_tuned, ctc, sta]
   base: path=circle timeseries=false rerun=off
   level: 0.05
   points: 9          # coarse grid values per parameter

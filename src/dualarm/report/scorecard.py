@@ -59,7 +59,7 @@ MIN_PAIRS = 6
 EE_BOUND_MM = 1.0
 SQUEEZE_BOUND_N = 0.5
 #: The object-level laws the second card judges, and the joint-space laws they are compared with.
-OBJECT_LAWS = ("object_impedance", "object_impedance_adaptive")
+OBJECT_LAWS = ("object_impedance", "object_impedance_adaptive", "object_impedance_hybrid_tuned")
 #: [N] The object-level target: half the best joint-space law's squeeze RMS error (CTC's 0.02 N).
 OBJECT_SQUEEZE_BOUND_N = 0.01
 
