@@ -4,7 +4,7 @@ description: |
   the object is lost (it slips out of the friction-limited grasp, a contact opens or the end-effectors
   cross) in at least 5 % of the runs, with a 95 % bootstrap interval; on an adaptive grid (a coarse
   grid, then a refinement where P(drop) crosses 5 %, and a second where the first found the crossing
-  at its end), 17,280 runs planned on the circle (those the grids share run once; a second refinement
+  at its end), 19,440 runs planned on the circle (those the grids share run once; a second refinement
   comes on top). Metrics only. The object-level laws are here on the joint-space laws' grids: the
   load-adaptive squeeze holds past the payload step's and the pulse's 8 N ends (censored, > 8.2 N
   and > 8.5 N); object_level_margins searches them on wider ranges.
@@ -15,7 +15,7 @@ description: |
   each margin is its own. Seeds are shared between controllers (common random numbers). See
   dualarm.margins for the estimate.
 margins:
-  controllers: [smc, smc_sat, sta, ctc, pd, object_impedance, object_impedance_adaptive, object_impedance_hybrid_tuned]
+  controllers: [smc, smc_sat, sta, ctc, pd, object_impedance, object_impedance_adaptive, object_impedance_hybrid, object_impedance_hybrid_tuned]
   base: path=circle timeseries=false rerun=off
   level: 0.05
   points: 9          # coarse grid values per parameter

@@ -163,3 +163,20 @@ def test_the_object_level_card_leaves_the_papers_card_as_it_was():
         (c.claim, c.scenario, c.p_holm, c.verdict) for c in mixed
     ]
     assert object_claims(_runs()) == []  # no object-level law: no card
+
+
+def test_the_section_shows_the_object_level_card_after_the_papers_and_its_rows_in_the_csv():
+    from types import SimpleNamespace
+
+    from dualarm.report.render import Heading, TableBlock
+    from dualarm.report.scorecard import section
+
+    blocks, csv = section(SimpleNamespace(runs=_object_runs()))
+    headings = [b.text for b in blocks if isinstance(b, Heading)]
+    assert headings == ["The paper's claims, judged", "Object-level control against joint-space control, judged"]
+    assert sum(isinstance(b, TableBlock) for b in blocks) == 2
+    objects = csv[csv["claim"].str.startswith("object_")]
+    assert len(objects) == 10 and len(csv) == len(claims(_object_runs())) + 10  # 4 + 4 fixed, 1 + 1 adaptive
+    # without the paper's runs the object-level card stands alone, at the section's level
+    alone, _ = section(SimpleNamespace(runs=_object_runs()[lambda r: ~r["controller"].isin(["smc", "pd"])]))
+    assert [b.level for b in alone if isinstance(b, Heading)] == [2]

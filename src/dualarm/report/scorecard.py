@@ -455,11 +455,11 @@ def _object_blocks(card: list[Claim], level: int = 3) -> list[Block]:
     return [
         Heading(level, "Object-level control against joint-space control, judged"),
         Para(
-            f"{len(card)} targets: {', '.join(f'{v} {k}' for k, v in counts.items())}. The object-level laws' "
-            f"squeeze against {sig(OBJECT_SQUEEZE_BOUND_N)} N RMS (half computed torque's), against computed torque's "
-            "and SMC's, and their worst end-effector error against tuned computed torque's, on runs paired by seed "
-            "as the paper's claims are; Holm's adjustment is across these rows (a card of their own); scorecard.csv "
-            "has them after the paper's (MODEL §14)."
+            f"{len(card)} targets: {', '.join(f'{v} {k}' for k, v in counts.items())}. The fixed-squeeze laws' "
+            f"squeeze RMS error is judged against {sig(OBJECT_SQUEEZE_BOUND_N)} N (half computed torque's) and against "
+            "computed torque's and SMC's, and every object-level law's worst end-effector error against tuned "
+            "computed torque's, on runs paired by seed as for the paper's claims; Holm's adjustment is across these "
+            "rows (a card of their own); scorecard.csv has them after the paper's (MODEL §14)."
         ),
         TableBlock(t),
     ]
