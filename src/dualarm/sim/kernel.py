@@ -832,12 +832,14 @@ def _rk4(P, W, F, x, tg0, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt, tg, act,
 
     The stages' sines and cosines come from ``tg0`` by angle addition (:func:`_rotate`); each
     stage's torque and friction are :func:`_stage`'s, the first stage ``m0`` half substeps into
-    the control period. With joint friction, Stribeck's level is ``level``, which the caller holds
-    (the step loop: over the control period; the friction's sign and viscous part follow each
-    stage: at a constant rate it is the curve itself); a joint that sticks at the substep's start
-    comes to rest there (:func:`_stick_reset`), and the first stage is taken again from that state.
+    the control period. With joint friction, Stribeck's level is evaluated at the substep's start
+    and held through its stages (the friction's sign and viscous part follow each stage: at a
+    constant rate it is the curve itself); a joint that sticks at the substep's start comes to rest
+    there (:func:`_stick_reset`), and the first stage is taken again from that state.
     """
     n = x.shape[0]
+    if F[F_ON] != 0.0:
+        _friction_level(F, x, level)
     d1 = d2 = 0.0
     for _ in range(2):  # a joint that sticks comes to rest (in x): then the first stage again, from there
         d1, d2, stuck = _stage(P, W, F, x, tg0, tau, m_obj, fext, k1, aux, act, AC, Dm, m0, taud, tf, level)
@@ -864,8 +866,7 @@ def _rk4(P, W, F, x, tg0, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt, tg, act,
 def rk4_step_friction(P, W, F, x, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt):
     """Advance x in place by one RK4 step of length h [s] with held torque, joint friction ``F``.
 
-    A joint that sticks at the step's start comes to rest first (:func:`_stick_reset`); Stribeck's
-    level is the one at the step's start, held through its stages.
+    A joint that sticks at the step's start comes to rest first (:func:`_stick_reset`).
     Returns the penetrations (d1, d2) [m] at the step's start; ``aux`` is the loop's carried
     state (read by the actuator's stages only, which this step leaves off). The step loop takes this step
     (:func:`_rk4`), with the sines and cosines at a later substep's start carried from the
@@ -874,11 +875,8 @@ def rk4_step_friction(P, W, F, x, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt):
     tg0 = np.empty(N_TG)
     _trig_all(x, tg0)
     no = np.zeros(1)
-    level = np.empty(6)
-    if F[F_ON] != 0.0:
-        _friction_level(F, x, level)
     return _rk4(P, W, F, x, tg0, tau, m_obj, fext, h, aux, k1, k2, k3, k4, xt, np.empty(N_TG), False, no,
-                np.zeros((1, 6)), 0, no, np.empty(6), level)  # fmt: skip
+                np.zeros((1, 6)), 0, no, np.empty(6), np.empty(6))  # fmt: skip
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -1089,7 +1087,7 @@ def run(params, law, inputs, x, aux, cstate, k0, k1, dt, nsub, ff, fdes_sq, k_af
     tau_in = np.empty(6)  # the torque the joints get: the actuator's plus the disturbance's
     tau_a = np.empty(6)  # the actuator's output at the control instant
     tf = np.empty(6)  # the torque less the joints' sliding friction
-    level = np.empty(6)  # Stribeck's level at the control instant, held over the period
+    level = np.empty(6)  # Stribeck's level at a substep's start
     sv = np.zeros(6)
     qm = np.empty(6)
     qdm = np.empty(6)
@@ -1207,8 +1205,6 @@ def run(params, law, inputs, x, aux, cstate, k0, k1, dt, nsub, ff, fdes_sq, k_af
         # from there to a later substep's start by angle addition
         for j in range(6):
             xs[j] = x[j]
-        if F[F_ON] != 0.0:  # Stribeck's level held over the period (docs/model.md §11 bounds its error)
-            _friction_level(F, x, level)
         for sub in range(nsub):
             start = tgs
             if sub > 0:
