@@ -121,3 +121,49 @@ def test_paired_refuses_double_counted_runs():
 def test_unknown_metric_is_named():
     with pytest.raises(KeyError, match="ise99"):
         stats.summarize(_runs(np.ones(2), np.ones(2)), metrics=["ise99"])
+
+
+@pytest.mark.parametrize("n", [6, 10, 13, 14, 30, 50, 51, 250])
+@pytest.mark.parametrize("kind", ["continuous", "ties", "zeros", "integers"])
+def test_signed_rank_p_is_scipys(n, kind):
+    """The signed-rank test computed without scipy.stats equals scipy.stats.wilcoxon on either side of its
+    switches (exact up to 50 differences without ties or zeros, the normal approximation otherwise, the
+    permutation test handed to scipy at 13 or fewer with ties). 1e-12: the same formulas, summed in
+    another order."""
+    from dualarm.stats import wilcoxon_p
+
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        d = rng.normal(0.3, 1.0, n)
+        if kind == "ties":
+            d = np.round(d, 1)
+        elif kind == "zeros":
+            d[:2] = 0.0
+        elif kind == "integers":
+            d = rng.integers(-3, 5, n).astype(float)
+        if np.all(d == 0):
+            continue
+        assert wilcoxon_p(d) == pytest.approx(sps.wilcoxon(d).pvalue, rel=1e-12)
+
+
+def test_ttest_p_is_scipys():
+    """One-sample t-test p-values as scipy.stats.ttest_1samp gives them (1e-12: the same formula)."""
+    from dualarm.stats import ttest_p
+
+    rng = np.random.default_rng(3)
+    for n in (6, 30, 250):
+        x = rng.normal(1.0, 2.0, n)
+        for bound in (0.0, 1.0, 1.5):
+            assert ttest_p(x, bound) == pytest.approx(sps.ttest_1samp(x, bound).pvalue, rel=1e-12)
+
+
+def test_the_statistics_do_not_import_scipy_stats():
+    """A report's intervals and tests load scipy.special (a tenth of a second), not scipy.stats (most of one)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from dualarm import stats; stats.mean_ci([1.0, 2.0, 4.0]);"
+            "stats.wilcoxon_p(np.arange(1.0, 60.0)); stats.ttest_p([1.0, 2.0, 4.0], 0.0);"
+            "print('scipy.stats' in sys.modules)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -11,9 +11,14 @@ metric columns of :mod:`dualarm.sim.metrics`.
   numbers: both saw the same noise). Per metric, the fraction of seeds where A's value
   is lower (every default metric is an error: lower is better), and the Student-t
   interval of the mean paired difference ``A - B``.
-- :func:`wilcoxon_p`, :func:`holm`, :func:`wilson`: the tests the report's comparisons, its
-  scorecard and its robustness margins share (a signed-rank p-value, Holm's adjustment of a
-  family of them, a binomial proportion's interval).
+- :func:`wilcoxon_p`, :func:`ttest_p`, :func:`holm`, :func:`wilson`: the tests the report's
+  comparisons, its scorecard and its robustness margins share (a signed-rank p-value, a one-sample
+  t-test's, Holm's adjustment of a family of them, a binomial proportion's interval).
+
+The Student-t quantiles and the signed-rank test are computed with ``scipy.special`` (a tenth of a
+second to import), not ``scipy.stats`` (most of a second), with the same formulas as
+``scipy.stats.t.ppf``, ``ttest_1samp`` and ``wilcoxon``; the signed-rank cases those formulas do not
+cover (ties or zeros among 13 or fewer differences: a permutation test) go to ``scipy.stats``.
 
 Only runs with ``status == "ok"`` enter the statistics: a failed run's ISE covers a
 partial interval and is not comparable. Failed runs are counted (``n_failed``), never
@@ -28,7 +33,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats as sps
 
 from dualarm.schema import JOINTS
 
@@ -80,7 +84,9 @@ def mean_ci(x: Sequence[float] | np.ndarray, confidence: float = 0.95) -> tuple[
     if n < 2:
         return (mean, np.nan, np.nan, np.nan)
     std = float(a.std(ddof=1))
-    half = float(sps.t.ppf(0.5 + confidence / 2.0, n - 1)) * std / np.sqrt(n)
+    from scipy.special import stdtrit  # what scipy.stats.t.ppf evaluates
+
+    half = float(stdtrit(n - 1, 0.5 + confidence / 2.0)) * std / np.sqrt(n)
     return (mean, std, mean - half, mean + half)
 
 
@@ -244,7 +250,78 @@ def wilcoxon_p(d: Sequence[float] | np.ndarray, min_n: int = 6) -> float:
     d = d[np.isfinite(d)]
     if d.size < min_n or np.all(d == 0):
         return float("nan")
-    return float(sps.wilcoxon(d).pvalue)
+    return _signed_rank_p(d)
+
+
+#: Above this many differences ``scipy.stats.wilcoxon`` uses the normal approximation whatever the data.
+EXACT_MAX = 50
+#: With ties or zeros among at most this many differences it runs an exhaustive permutation test.
+PERMUTATION_MAX = 13
+
+
+def _signed_rank_p(d: np.ndarray) -> float:
+    """``scipy.stats.wilcoxon(d).pvalue`` (two-sided, zeros dropped, no continuity correction), d finite.
+
+    The exact null distribution without ties or zeros up to :data:`EXACT_MAX` differences, the
+    normal approximation with the tie correction otherwise; the permutation test's case is
+    handed to scipy.stats.
+    """
+    from scipy.special import ndtr
+
+    nz = d[d != 0]
+    a = np.abs(nz)
+    order = np.argsort(a, kind="mergesort")
+    sorted_a = a[order]
+    # average ranks of tied values, and the size of each tie group
+    starts = np.flatnonzero(np.r_[True, sorted_a[1:] != sorted_a[:-1]])
+    sizes = np.diff(np.r_[starts, a.size])
+    avg = starts + (sizes + 1) / 2.0
+    ranks = np.empty(a.size)
+    ranks[order] = np.repeat(avg, sizes)
+    has_ties = bool((sizes > 1).any())
+    has_zeros = nz.size < d.size
+    n = float(nz.size)
+    r_plus = float(np.sum(ranks[nz > 0]))
+    if d.size <= EXACT_MAX and not (has_ties or has_zeros):
+        k = int(nz.size)
+        pmf = np.ones(1)
+        for j in range(1, k + 1):  # the distribution of the sum of ranks of the positive differences
+            prev = pmf
+            pmf = np.zeros(j * (j + 1) // 2 + 1)
+            pmf[: prev.size] = prev * 0.5
+            pmf[-prev.size :] += prev * 0.5
+        mean = k * (k + 1) / 4
+        lo, hi = int(np.floor(r_plus)), int(np.ceil(r_plus))
+        sf = pmf[lo:].sum() if lo <= mean else 1 - pmf[:lo].sum()
+        cdf = pmf[: hi + 1].sum() if hi <= mean else 1 - pmf[hi + 1 :].sum()
+        return float(np.clip(2 * min(sf, cdf), 0.0, 1.0))
+    if d.size <= PERMUTATION_MAX:
+        from scipy import stats as sps
+
+        return float(sps.wilcoxon(d).pvalue)
+    mn = n * (n + 1.0) * 0.25
+    se = n * (n + 1.0) * (2.0 * n + 1.0)
+    se = np.sqrt((se - float(np.sum(sizes.astype(float) ** 3 - sizes)) / 2) / 24)
+    z = (r_plus - mn) / se
+    return float(2 * ndtr(-abs(z)))
+
+
+def ttest_p(x: Sequence[float] | np.ndarray, popmean: float) -> float:
+    """Two-sided p-value of the one-sample t-test of ``mean(x) == popmean`` (``scipy.stats.ttest_1samp``).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Samples, n >= 2.
+    popmean : float
+        The mean under the null hypothesis, in the samples' unit.
+    """
+    from scipy.special import stdtr
+
+    a = np.asarray(x, dtype=float)
+    n = a.size
+    t = (a.mean() - popmean) / (a.std(ddof=1) / np.sqrt(n))
+    return float(2 * stdtr(n - 1, -abs(t)))
 
 
 def holm(p: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -270,5 +347,7 @@ def holm(p: Sequence[float] | np.ndarray) -> np.ndarray:
 
 def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """Wilson score interval of a proportion ``k / n`` (``scipy.stats.binomtest``)."""
+    from scipy import stats as sps
+
     ci = sps.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)

@@ -95,12 +95,10 @@ class Claim:
 
 
 def _ttest(x: np.ndarray, bound: float) -> float:
-    from scipy.stats import ttest_1samp
-
     x = x[np.isfinite(x)]
     if x.size < MIN_PAIRS:
         return math.nan
-    return float(ttest_1samp(x, bound).pvalue)
+    return stats.ttest_p(x, bound)
 
 
 #: The runs the scorecard judges (beside the path, the disturbance and the controller): the
@@ -118,11 +116,11 @@ BASE = {
 
 
 def _cell(runs: pd.DataFrame, controller: str, path: str, disturbance: str, base: dict[str, str]) -> pd.DataFrame:
-    sel = runs[(runs["controller"] == controller) & (runs["path"] == path) & (runs["disturbance"] == disturbance)]
+    mask = (runs["controller"] == controller) & (runs["path"] == path) & (runs["disturbance"] == disturbance)
     for column, value in base.items():
-        if column in sel.columns:
-            sel = sel[sel[column] == value]
-    return sel.drop_duplicates("seed").set_index("seed")
+        if column in runs.columns:
+            mask &= runs[column] == value
+    return runs[mask].drop_duplicates("seed").set_index("seed")
 
 
 def _ok(df: pd.DataFrame) -> pd.DataFrame:
