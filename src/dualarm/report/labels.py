@@ -107,20 +107,26 @@ def group_runs(res: Results) -> pd.DataFrame:
         return cached.copy()
     runs = res.runs.copy()
     others = [c for c in CHOICES if c != "controller"]
-    entities, keys, conditions = [], [], []
-    for _, row in runs.iterrows():
+
+    def labels(row: pd.Series) -> tuple[str, str, str]:  # the same for every seed of a kind of run
         swept = res.swept_in(row)
         mine = [c for c in swept if c.startswith(f"{CFG}controller.")]
         rest = [c for c in swept if c not in mine]
         values = ", ".join(f"{key_label(c)} = {value_text(row[c])}" for c in mine)
-        entities.append(controller_label(str(row["controller"])) + (f", {values}" if values else ""))
-        keys.append(str(row["controller"]) + (f" ({values})" if values else ""))
+        entity = controller_label(str(row["controller"])) + (f", {values}" if values else "")
+        key = str(row["controller"]) + (f" ({values})" if values else "")
         cond = describe({c: row[c] for c in others})
         extra = ", ".join(f"{key_label(c)} = {value_text(row[c])}" for c in rest)
-        conditions.append(cond + (f", {extra}" if extra else ""))
-    runs[ENTITY] = entities
-    runs["entity_key"] = keys
-    runs[CONDITION] = conditions
+        return entity, key, cond + (f", {extra}" if extra else "")
+
+    if hasattr(res, "per_kind"):
+        per_run = res.per_kind(labels, runs)
+    else:  # a stand-in (a test's namespace)
+        per_run = [labels(runs.iloc[i]) for i in range(len(runs))]
+    entities, keys, conditions = zip(*per_run, strict=True) if per_run else ((), (), ())
+    runs[ENTITY] = list(entities)
+    runs["entity_key"] = list(keys)
+    runs[CONDITION] = list(conditions)
     try:
         res._grouped = runs
     except AttributeError:  # a stand-in without the attribute (a test's namespace): nothing kept
@@ -133,7 +139,8 @@ def entity_order(runs: pd.DataFrame) -> list[str]:
     from dualarm.report.tables import controller_order
 
     first = runs.drop_duplicates(ENTITY)
-    key = {r[ENTITY]: (controller_order(str(r["controller"])), str(r["entity_key"])) for _, r in first.iterrows()}
+    key = {e: (controller_order(str(c)), str(k))
+           for e, c, k in zip(first[ENTITY], first["controller"], first["entity_key"], strict=True)}  # fmt: skip
     return sorted(key, key=lambda e: key[e])
 
 

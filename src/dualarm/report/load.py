@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -141,11 +141,8 @@ class Results:
             return list(self._swept)
         cols = [c for c in self.runs.columns if c.startswith(CFG) and c != "cfg.sim.seed"]
         keys = [*CHOICES, "seed"]
-        out = []
-        for col in cols:
-            n = self.runs.groupby(keys, dropna=False)[col].nunique(dropna=False)
-            if (n > 1).any():
-                out.append(col)
+        n = self.runs.groupby(keys, dropna=False)[cols].nunique(dropna=False) if cols else pd.DataFrame()
+        out = [c for c in cols if (n[c] > 1).any()]
         self._swept = out
         return list(out)
 
@@ -162,6 +159,38 @@ class Results:
                 table[tuple(group)] = [c for c in keys if runs[c].nunique(dropna=False) > 1]
             self._group_swept = table
         return list(self._group_swept.get(tuple(row[c] for c in CHOICES), []))
+
+    def kind_columns(self) -> list[str]:
+        """The columns that tell runs of a kind apart (those a run's labels and scenario are made of): the
+        choices, the study block, the swept keys (:meth:`swept`) and the sensor's level and rate estimate.
+        Runs that agree on them differ in their seed and their metrics only."""
+        cols = [*CHOICES, "scenario", *self.swept(), f"{CFG}sensor.sigma", f"{CFG}sensor.velocity"]
+        return [c for c in dict.fromkeys(cols) if c in self.runs.columns]
+
+    def per_kind(self, fn: Callable[[pd.Series], Any], runs: pd.DataFrame | None = None) -> list[Any]:
+        """``[fn(row) for each row of runs]`` (``self.runs`` by default), ``fn`` called once per kind of run.
+
+        ``fn`` must read only :meth:`kind_columns` (a run's label, scenario or variant), so that a
+        study of a thousand seeds of four kinds calls it four times.
+        """
+        runs = self.runs if runs is None else runs
+        cols = [c for c in self.kind_columns() if c in runs.columns]
+        keys = list(zip(*(_hashable(runs[c].tolist()) for c in cols), strict=True)) if cols else [()] * len(runs)
+        done: dict[tuple, Any] = {}
+        out = []
+        for i, key in enumerate(keys):
+            try:
+                if key not in done:
+                    done[key] = fn(runs.iloc[i])
+                out.append(done[key])
+            except TypeError:  # a value that cannot be a key (a list): this row on its own
+                out.append(fn(runs.iloc[i]))
+        return out
+
+
+def _hashable(values: list[Any]) -> list[Any]:
+    """NaN as None, so that the runs without a key are of one kind (NaN is not equal to itself)."""
+    return [None if isinstance(v, float) and v != v else v for v in values]
 
 
 def _rel(path: Path, base: Path) -> str:
@@ -223,7 +252,9 @@ def load(root: str | Path | Sequence[str | Path], merge: bool = False) -> Result
     recorded: dict[str, tuple[str, dict[str, Any] | None]] = {}
     keys: list[str] = []
     trusted: list[int] = []
-    for i, rec in enumerate(metrics.to_dict("records")):
+    # only the columns the checks and the keys read: a row's dict of every metric costs more than the checks
+    needed = [c for c in ("run_id", "config", "config_hash", "run_dir", "files", "source", "study_dir") if c in metrics]
+    for i, rec in enumerate(metrics[needed].to_dict("records")):
         study = Path(rec["source"]) / str(rec["study_dir"])
         problem = row_problem(rec)
         if problem is not None:
@@ -237,7 +268,7 @@ def load(root: str | Path | Sequence[str | Path], merge: bool = False) -> Result
         configs[key] = cfg
         recorded[key] = (rec["run_id"], row_files(rec))
         row = {CFG + k: v for k, v in flatten(cfg, hashable=True).items()}
-        row["config_json"] = json.dumps(cfg, sort_keys=True, indent=1)
+        row["config_json"] = rec["config"]  # the JSON the run wrote, checked above
         extra.append(row)
     if not trusted:
         raise ReportError(f"{where}: no dualarm run can be trusted ({len(problems)} skipped, first: {problems[0]})")

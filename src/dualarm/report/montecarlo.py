@@ -63,18 +63,20 @@ def scenario_frame(res: Results) -> pd.DataFrame:
     has = runs["scenario"].notna() if "scenario" in runs.columns else pd.Series(False, index=runs.index)
     others = [c for c in CHOICES if c != "controller"]
     named: dict[tuple, set[str]] = {}
-    for _, r in runs[has].iterrows():
-        named.setdefault(tuple(r[c] for c in others), set()).add(str(r["scenario"]))
-    labels = []
-    for i, r in runs.iterrows():
-        if has.loc[i]:
+    with_scenario = runs[has]
+    keys = zip(*(with_scenario[c] for c in others), strict=True)
+    for key, scenario in zip(keys, with_scenario["scenario"], strict=True):
+        named.setdefault(key, set()).add(str(scenario))
+
+    def label(r: pd.Series) -> str:  # the same for every seed of a kind of run
+        if "scenario" in r.index and pd.notna(r["scenario"]):
             # Merged folders whose runs of one scenario differ (e.g. in sim.duration) stay apart.
             v = variant_label(r, res.swept_in(r))
-            labels.append(str(r["scenario"]) + (f" · {v}" if v else ""))
-            continue
+            return str(r["scenario"]) + (f" · {v}" if v else "")
         hit = named.get(tuple(r[c] for c in others), set())
-        labels.append(next(iter(hit)) if len(hit) == 1 and not res.swept_in(r) else _choice_label(r, res))
-    runs[SCENARIO] = labels
+        return next(iter(hit)) if len(hit) == 1 and not res.swept_in(r) else _choice_label(r, res)
+
+    runs[SCENARIO] = res.per_kind(label, runs)
     return runs
 
 

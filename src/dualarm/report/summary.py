@@ -140,12 +140,12 @@ def grip_sentence(res: Results) -> str:
     fastest would take to reach the slip limit at that rate.
     """
     from dualarm.report.labels import CONDITION, group_runs
-    from dualarm.report.tables import ideal_plant
+    from dualarm.report.tables import ideal_plants
 
     runs = group_runs(res)
     if "slip1_mm" not in runs.columns or "cfg.object.mu" not in runs.columns:
         return ""
-    plant = runs.apply(ideal_plant, axis=1) if len(runs) else pd.Series(dtype=bool)
+    plant = ideal_plants(runs)
     sel = runs[(runs["object"] == "default") & plant & ~runs["sensor"].isin(PAPER_NOISE)].copy()
     if sel.empty:
         return ""
@@ -202,7 +202,7 @@ def friction_sentences(res: Results) -> list[str]:
         return []
     grip = grip_sentence(res)
     out: list[str] = [grip] if grip else []
-    rows = [(i, scenario_of(r)) for i, r in runs.iterrows()]
+    rows = list(zip(runs.index, res.per_kind(scenario_of), strict=True))
     rows = [(i, sc) for i, sc in rows if sc is not None]
     if not rows:
         return out

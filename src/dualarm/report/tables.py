@@ -24,8 +24,10 @@ from __future__ import annotations
 import csv
 import io
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -148,6 +150,15 @@ def ideal_plant(row: pd.Series) -> bool:
     )
 
 
+def ideal_plants(runs: pd.DataFrame) -> pd.Series:
+    """:func:`ideal_plant` of every run at once (bool, on ``runs``' index)."""
+    ok = pd.Series(True, index=runs.index)
+    for col, plain in (("actuator", "ideal"), ("joint_friction", "none"), ("population", "nominal")):
+        if col in runs.columns:
+            ok &= runs[col] == plain
+    return ok
+
+
 def scenario_of(row: pd.Series) -> Scenario | None:
     """The Table 2 scenario of a run (by its choice names), or None if it is not one."""
     if row["payload"] != "nominal" or row["uncertainty"] != "none" or not ideal_plant(row):
@@ -252,14 +263,14 @@ def table2_cells(res: Results) -> list[Cell]:
     runs = res.runs
     groups: dict[tuple, list[int]] = {}
     keys: dict[tuple, tuple[Scenario, str, str]] = {}
-    for i, row in runs.iterrows():
-        sc = scenario_of(row)
+    scenarios = res.per_kind(scenario_of)
+    variants = res.per_kind(lambda row: variant_label(row, res.swept_in(row)))
+    for i, sc, variant, ctrl in zip(runs.index, scenarios, variants, runs["controller"], strict=True):
         if sc is None:
             continue
-        variant = variant_label(row, res.swept_in(row))
-        key = (sc.order, controller_order(row["controller"]), variant)
+        key = (sc.order, controller_order(ctrl), variant)
         groups.setdefault(key, []).append(i)
-        keys[key] = (sc, row["controller"], variant)
+        keys[key] = (sc, ctrl, variant)
     cells = {k: Cell(*keys[k], runs.loc[groups[k]]) for k in groups}
     if is_table2_study(res):
         # Cells of the paper grid that were not run: shown as "missing", never left out.
@@ -287,14 +298,14 @@ def is_table2_study(res: Results) -> bool:
     if "table2" in res.root.resolve().name.lower():
         return True
     grid = {*GRID, GRID_NOISE}
-    seen = {
-        (r["path"], r["disturbance"], r["sensor"])
-        for _, r in res.runs.iterrows()
-        if r["payload"] == "nominal"
-        and r["uncertainty"] == "none"
-        and r["controller"] in PAPER_CONTROLLERS
-        and ideal_plant(r)
-    }
+    runs = res.runs
+    paper = runs[
+        (runs["payload"] == "nominal")
+        & (runs["uncertainty"] == "none")
+        & runs["controller"].isin(list(PAPER_CONTROLLERS))
+        & ideal_plants(runs)
+    ]
+    seen = set(zip(paper["path"], paper["disturbance"], paper["sensor"], strict=True))
     return len(seen & grid) >= 2
 
 
@@ -305,10 +316,10 @@ def missing_cells(res: Results) -> list[str]:
     """
     if not is_table2_study(res):
         return []
-    have = set()
-    for _, row in res.runs.iterrows():
-        if row["payload"] == "nominal" and row["uncertainty"] == "none" and row["object"] == "default":
-            have.add((row["path"], row["disturbance"], row["sensor"], row["controller"]))
+    runs = res.runs
+    plain_runs = runs[(runs["payload"] == "nominal") & (runs["uncertainty"] == "none") & (runs["object"] == "default")]
+    cols = [plain_runs[c] for c in ("path", "disturbance", "sensor", "controller")]
+    have = set(zip(*cols, strict=True))
     out = []
     for path, dist, noise in [*GRID, GRID_NOISE]:
         for ctrl in PAPER_CONTROLLERS:
@@ -477,7 +488,14 @@ def ratio_table(comps: list[Comparison]) -> Table:
 
 def run_label(res: Results, row: pd.Series) -> str:
     """A short label of a run: path, controller, other choices unless none/nominal/default, swept keys, seed."""
-    runs = res.runs
+    parts = [kind_label(res, row)]
+    if res.runs["seed"].nunique() > 1:
+        parts.append(f"seed {row['seed']}")
+    return " · ".join(parts)
+
+
+def kind_label(res: Results, row: pd.Series) -> str:
+    """:func:`run_label` without the seed: the same for every run of a kind (:meth:`Results.per_kind`)."""
     parts = [str(row["path"]), str(row["controller"])]
     for c in CHOICES[2:]:
         if row[c] not in PLAIN:
@@ -485,55 +503,90 @@ def run_label(res: Results, row: pd.Series) -> str:
     v = variant_label(row, res.swept_in(row))
     if v:
         parts.append(v)
-    if runs["seed"].nunique() > 1:
-        parts.append(f"seed {row['seed']}")
     return " · ".join(parts)
+
+
+def run_labels(res: Results, runs: pd.DataFrame) -> list[str]:
+    """:func:`run_label` of every row of ``runs`` (a selection of ``res.runs``), computed once per kind."""
+    kinds = res.per_kind(lambda row: kind_label(res, row), runs)
+    if res.runs["seed"].nunique() > 1:
+        return [f"{k} · seed {s}" for k, s in zip(kinds, runs["seed"], strict=True)]
+    return kinds
+
+
+METRIC_HEADER = [
+    "Run",
+    "Status",
+    "EE max [mm]",
+    "EE RMS arm 1 / 2 [mm]",
+    "Object RMS / max [mm]",
+    "Squeeze RMS / max [N]",
+    "Squeeze after dist. RMS / max [N]",
+    "Chattering [N·m/s]",
+    "Effort [N²·m²·s]",
+    "μ_req max",
+    "Lost contact",
+]
+
+
+def _metric_cells(r: Mapping[str, Any]) -> list[str]:
+    """The metric cells of one row of :func:`metrics_table` (a run's values, or a kind's medians)."""
+    return [
+        sig(r["ee_max_mm"]),
+        f"{sig(r['ee1_rms_mm'])} / {sig(r['ee2_rms_mm'])}",
+        f"{sig(r['obj_rms_mm'])} / {sig(r['obj_max_mm'])}",
+        f"{sig(r['squeeze_rms_N'])} / {sig(r['squeeze_max_N'])}",
+        f"{sig(r['squeeze_rms_after_N'])} / {sig(r['squeeze_max_after_N'])}",
+        sig(r["chattering"]),
+        sig(r["effort"]),
+        sig(r["mu_req_max"]),
+    ]
 
 
 def metrics_table(res: Results) -> Table:
     """Every other metric, one row per run (MODEL §8)."""
-    header = [
-        "Run",
-        "Status",
-        "EE max [mm]",
-        "EE RMS arm 1 / 2 [mm]",
-        "Object RMS / max [mm]",
-        "Squeeze RMS / max [N]",
-        "Squeeze after dist. RMS / max [N]",
-        "Chattering [N·m/s]",
-        "Effort [N²·m²·s]",
-        "μ_req max",
-        "Lost contact",
-    ]
-    table = Table(header)
-    for _, r in ordered_runs(res).iterrows():
+    table = Table(list(METRIC_HEADER))
+    runs = ordered_runs(res)
+    for label, r in zip(run_labels(res, runs), runs.to_dict("records"), strict=True):
         status = "ok" if r["status"] == "ok" else f"failed: {r['reason']}"
-        table.rows.append(
-            [
-                run_label(res, r),
-                status,
-                sig(r["ee_max_mm"]),
-                f"{sig(r['ee1_rms_mm'])} / {sig(r['ee2_rms_mm'])}",
-                f"{sig(r['obj_rms_mm'])} / {sig(r['obj_max_mm'])}",
-                f"{sig(r['squeeze_rms_N'])} / {sig(r['squeeze_max_N'])}",
-                f"{sig(r['squeeze_rms_after_N'])} / {sig(r['squeeze_max_after_N'])}",
-                sig(r["chattering"]),
-                sig(r["effort"]),
-                sig(r["mu_req_max"]),
-                "yes" if bool(r["lost_contact"]) else "no",
-            ]
-        )
+        table.rows.append([label, status, *_metric_cells(r), "yes" if bool(r["lost_contact"]) else "no"])
+    return table
+
+
+MEDIAN_COLUMNS = ["ee_max_mm", "ee1_rms_mm", "ee2_rms_mm", "obj_rms_mm", "obj_max_mm", "squeeze_rms_N",
+                  "squeeze_max_N", "squeeze_rms_after_N", "squeeze_max_after_N", "chattering", "effort",
+                  "mu_req_max"]  # fmt: skip
+
+
+def metrics_kinds(res: Results) -> Table:
+    """:func:`metrics_table` of a large study: a row per kind of run (its seeds), in the same order; each
+    metric the median over the kind's runs that held the object (over all of them if none did)."""
+    header = ["Runs (seeds)", "Status", *(f"{h}, median" for h in METRIC_HEADER[2:-1]), "Lost contact"]
+    table = Table(header)
+    runs = ordered_runs(res)
+    kinds = pd.Series(res.per_kind(lambda row: kind_label(res, row), runs), index=runs.index)
+    ok = runs["status"] == "ok"
+    values = runs[MEDIAN_COLUMNS].apply(pd.to_numeric, errors="coerce")
+    held = values[ok].groupby(kinds[ok], sort=False).median()
+    every = values.groupby(kinds, sort=False).median()
+    n = kinds.groupby(kinds, sort=False).size()
+    n_ok = ok.groupby(kinds, sort=False).sum()
+    lost = runs["lost_contact"].astype(bool).groupby(kinds, sort=False).sum()
+    seeds = runs["seed"].groupby(kinds, sort=False).agg(lambda s: len(set(s)))
+    for kind in n.index:
+        k, k_ok = int(n[kind]), int(n_ok[kind])
+        med = (held.loc[kind] if k_ok else every.loc[kind]).to_dict()
+        status = f"{k_ok} of {k} ok" if k_ok < k else f"all {k} ok"
+        lost_text = f"{int(lost[kind])} of {k}"
+        table.rows.append([f"{kind} ({int(seeds[kind])} seeds)", status, *_metric_cells(med), lost_text])
     return table
 
 
 def ordered_runs(res: Results) -> pd.DataFrame:
     """The runs, Table 2 scenarios first in the paper's order, then the rest by folder."""
-    runs = res.runs.copy()
-
-    def key(row: pd.Series) -> tuple:
-        sc = scenario_of(row)
-        first = sc.order if sc is not None else (9, 0, "")
-        return (first, controller_order(row["controller"]), row["run_dir"])
-
-    runs["_key"] = [key(r) for _, r in runs.iterrows()]
-    return runs.sort_values("_key", kind="stable").drop(columns="_key")
+    runs = res.runs
+    first = [sc.order if sc is not None else (9, 0, "") for sc in res.per_kind(scenario_of)]
+    ctrl = [controller_order(c) for c in runs["controller"]]
+    keys = list(zip(first, ctrl, runs["run_dir"], strict=True))
+    order = sorted(range(len(keys)), key=keys.__getitem__)  # stable: equal keys keep the table's order
+    return runs.iloc[order].copy()
