@@ -248,10 +248,16 @@ def _legend_columns(labels: Sequence[str], width: float) -> int:
 
 def _save(fig: MplFigure, path: Path) -> list[Path]:
     """Write ``path`` (PNG) and the PDF and SVG beside it; returns the three paths."""
+    from dualarm.report import writer
+
     path.parent.mkdir(parents=True, exist_ok=True)
     out = [path.with_suffix(f".{fmt}") for fmt in FORMATS]
-    for target in out:
+
+    def save(target: Path) -> None:
         fig.savefig(target, dpi=PNG_DPI, metadata=None if target.suffix == ".png" else {"Creator": "dualarm"})
+
+    save(out[0])  # the PNG, which the page embeds, here; the PDF and SVG in a child meanwhile
+    writer.write(save, out[1:])
     if _captured is not None:
         _captured.append(fig)
     return out
@@ -774,9 +780,9 @@ def sweep_params(res: Results) -> list[str]:
         # rows that have the key count.
         have = runs[runs[col].notna()]
         values = have[col]
-        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
+        if values.nunique() < 3:  # first: the cheaper test, and most columns fail it
             continue
-        if values.nunique() < 3:
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
             continue
         keys = series_columns(res, col, swept)
         counts = have.groupby(keys)[col].nunique() if keys else pd.Series([values.nunique()])
