@@ -810,3 +810,35 @@ def test_the_report_command_says_what_it_is_doing(sweep, tmp_path, capsys):
                  "writing report.md"):  # fmt: skip
         assert any(part in ln for ln in lines), (part, lines)
     assert out.out.startswith("report written: ")
+
+
+def test_a_large_study_is_summarised_by_kind(sweep, tmp_path, monkeypatch):
+    """Above LISTED_RUNS runs the page has a row per kind of run (its seeds), each metric the median over the
+    kind's runs that held the object, and the provenance a row per config; runs.csv and provenance.json still
+    have every run. The fixture's 2-seed encoder-noise cells stand for a large study (LISTED_RUNS lowered)."""
+    import json
+
+    from dualarm.report import build as build_module
+    from dualarm.report.load import load
+    from dualarm.report.tables import metrics_kinds, ordered_runs, sig
+
+    monkeypatch.setattr(build_module, "LISTED_RUNS", 3)
+    copy = tmp_path / "paper_table2"
+    shutil.copytree(sweep, copy, symlinks=True)
+    build_report(copy)
+    md = (copy / REPORT / "report.md").read_text(encoding="utf-8")
+    metrics, _ = read_metrics(copy)
+    assert "by kind" in md and "Runs (seeds)" in md and "Run folders" in md
+    assert f"seed {metrics['seed'].max()}" not in md  # no run is listed by its seed
+    assert len(pd.read_csv(copy / REPORT / "runs.csv")) == len(metrics)
+    prov = json.loads((copy / REPORT / "provenance.json").read_text(encoding="utf-8"))
+    assert len(prov["runs"]) == len(metrics) and set(prov["configs"]) == set(metrics["config_hash"])
+    res = load(copy)
+    table = metrics_kinds(res)
+    noise = [r for r in table.rows if "sensor=encoder" in r[0] and "· pd" in r[0]]
+    assert len(noise) == 1 and noise[0][0].endswith("(2 seeds)") and noise[0][1] == "all 2 ok"
+    runs = ordered_runs(res)
+    cell = runs[(runs["sensor"] == "encoder") & (runs["controller"] == "pd")]
+    assert noise[0][7] == sig(float(cell["chattering"].astype(float).median()))  # the median of its two seeds
+    dropped = [r for r in table.rows if "gaussian_paper" in r[0]]
+    assert dropped[0][1] == "0 of 1 ok" and dropped[0][-1] == "1 of 1"  # a lost run is counted, not hidden

@@ -31,6 +31,7 @@ from typing import Any
 import pandas as pd
 
 from dualarm.locations import FIG_DIR, MODEL_DOC, REPORT
+from dualarm.report import writer
 from dualarm.report.comparison import headline as comparison_headline
 from dualarm.report.comparison import section as comparison_section
 from dualarm.report.figures import COLUMN, LABEL_PT, PAGE, SMALL_PT, all_figures
@@ -64,6 +65,7 @@ from dualarm.report.tables import (
     THETA,
     Table,
     comparisons,
+    metrics_kinds,
     metrics_table,
     missing_cells,
     ordered_runs,
@@ -85,25 +87,24 @@ def _version() -> str:
     return version()
 
 
+#: Up to this many runs the report lists every run (its metrics and its provenance); a larger study's report
+#: has a row per kind of run (the seeds of one config) instead, and runs.csv and provenance.json every run.
+LISTED_RUNS = 300
+
+
 def _provenance(res: Results) -> tuple[list[Block], dict[str, Any]]:
-    """The provenance blocks (every run, one config per distinct config) and the same as a record (provenance.json)."""
+    """The provenance blocks (every run, or every kind of run in a large study, and one config per distinct
+    config) and every run as a record (provenance.json)."""
     runs = ordered_runs(res)
-    table = Table(["Run folder", "Choices", "Seed", "Config hash", "Status", "dualarm", "Command"])
     record: dict[str, Any] = {"report": {"dualarm": _version(), "sources": [str(r) for r in res.roots or [res.root]]},
                               "runs": [], "configs": {}}  # fmt: skip
-    for _, r in runs.iterrows():
-        choices = ", ".join(f"{c}={r[c]}" for c in CHOICES)
-        status = "ok" if r["status"] == "ok" else f"failed ({r['reason']})"
-        table.rows.append(
-            [str(r["run_dir"]), choices, str(r["seed"]), str(r["config_hash"]), status, str(r["version"]),
-             str(r["command"]) or "—"]
-        )  # fmt: skip
+    rows = runs.to_dict("records")
+    for r in rows:
         record["runs"].append({"run_dir": str(r["run_dir"]), **{c: str(r[c]) for c in CHOICES}, "seed": int(r["seed"]),
                                "config_hash": str(r["config_hash"]), "status": str(r["status"]),
                                "reason": str(r["reason"] or ""), "version": str(r["version"]),
                                "command": str(r["command"])})  # fmt: skip
         record["configs"][str(r["config_hash"])] = res.configs[str(r["run_dir"])]
-    blocks: list[Block] = [TableBlock(table)]
     # One full config per distinct config up to the seed: a Monte Carlo cell of 100 seeds
     # shows its config once, with its seeds, not 100 times.
     groups: dict[str, list[int]] = {}
@@ -112,6 +113,18 @@ def _provenance(res: Results) -> tuple[list[Block], dict[str, Any]]:
         key = json.dumps({g: v for g, v in cfg.items() if g != "sim"}, sort_keys=True)
         key += json.dumps({k: v for k, v in cfg.get("sim", {}).items() if k != "seed"}, sort_keys=True)
         groups.setdefault(key, []).append(i)
+    if len(rows) > LISTED_RUNS:
+        table = _provenance_kinds(rows, groups)
+    else:
+        table = Table(["Run folder", "Choices", "Seed", "Config hash", "Status", "dualarm", "Command"])
+        for r in rows:
+            choices = ", ".join(f"{c}={r[c]}" for c in CHOICES)
+            status = "ok" if r["status"] == "ok" else f"failed ({r['reason']})"
+            table.rows.append(
+                [str(r["run_dir"]), choices, str(r["seed"]), str(r["config_hash"]), status, str(r["version"]),
+                 str(r["command"]) or "—"]
+            )  # fmt: skip
+    blocks: list[Block] = [TableBlock(table)]
     for idx in groups.values():
         first = runs.iloc[idx[0]]
         users = [str(d) for d in runs["run_dir"].iloc[idx]]
@@ -122,6 +135,24 @@ def _provenance(res: Results) -> tuple[list[Block], dict[str, Any]]:
         text = "{\n" + ",\n".join(f" {json.dumps(g)}: {json.dumps(v)}" for g, v in cfg.items()) + "\n}"
         blocks.append(Details(f"Config {first['config_hash']}: {users[0]}{more}{seed_text}", text, "json"))
     return blocks, record
+
+
+def _provenance_kinds(rows: list[dict[str, Any]], groups: dict[str, list[int]]) -> Table:
+    """The provenance table of a large study: one row per distinct config up to the seed (its runs' folders,
+    seeds, statuses, versions and first command); provenance.json lists every run."""
+    table = Table(["Run folders", "Choices", "Seeds", "Config hashes", "Status", "dualarm", "Command"])
+    for idx in groups.values():
+        first = rows[idx[0]]
+        n = len(idx)
+        folders = str(first["run_dir"]) + (f" and {n - 1} more" if n > 1 else "")
+        failed = sum(rows[i]["status"] != "ok" for i in idx)
+        status = f"{n - failed} ok" + (f", {failed} failed" if failed else "")
+        versions = ", ".join(sorted({str(rows[i]["version"]) for i in idx}))
+        hashes = str(first["config_hash"]) + (f" and {n - 1} more" if n > 1 else "")
+        seeds = _ranges(sorted({int(rows[i]["seed"]) for i in idx}))
+        choices = ", ".join(f"{c}={first[c]}" for c in CHOICES)
+        table.rows.append([folders, choices, seeds, hashes, status, versions, str(first["command"]) or "—"])
+    return table
 
 
 def _ranges(values: list[int]) -> str:
@@ -240,7 +271,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path, say: Any = None) -> tu
     missing = missing_cells(res) if cells else []
     if n_fail or missing or res.problems:
         blocks.append(Heading(2, "Failed, missing and skipped runs"))
-        lines = [f"failed: {r['run_dir']} — {r['reason']}" for _, r in failed.iterrows()]
+        lines = [f"failed: {d} — {why}" for d, why in zip(failed["run_dir"], failed["reason"], strict=True)]
         lines += [f"missing from the paper grid: {m}" for m in missing]
         lines += list(res.problems)
         if len(lines) > 12:  # a margins-like study with many expected drops: the list is there, closed
@@ -279,7 +310,16 @@ def _document(res: Results, out_dir: Path, fig_dir: Path, say: Any = None) -> tu
             "friction coefficient above 1. A 5 N squeeze on a 1 kg object needs μ ≈ 1, a marginal grip "
             "(MODEL §3). Failed runs show μ_req = ∞ where the normal force reached zero."
         )
-    blocks += [Para(text), Collapsed(f"The table of the {len(runs)} run(s)", [TableBlock(metrics_table(res))])]
+    if len(runs) > LISTED_RUNS:
+        text += (
+            f" With more than {LISTED_RUNS} runs the table has a row per kind of run (the seeds of one config): "
+            "how many held the object, and the median of each metric over those that did (over every run of "
+            "the kind if none did); runs.csv has every run."
+        )
+        kinds = TableBlock(metrics_kinds(res))
+        blocks += [Para(text), Collapsed(f"The table of the {len(runs)} run(s), by kind", [kinds])]
+    else:
+        blocks += [Para(text), Collapsed(f"The table of the {len(runs)} run(s)", [TableBlock(metrics_table(res))])]
 
     blocks.append(Heading(2, "Provenance"))
     blocks.append(
@@ -304,7 +344,7 @@ def _document(res: Results, out_dir: Path, fig_dir: Path, say: Any = None) -> tu
         "object_level.csv": obj_table,
         "runs.csv": _runs_frame(res),
     }
-    files = {"provenance.json": json.dumps(prov, indent=1, sort_keys=False) + "\n"}
+    files = {"provenance.json": _provenance_json(prov)}
     if cells:
         files["table2.tex"] = to_latex(
             t2,
@@ -324,6 +364,15 @@ def _document(res: Results, out_dir: Path, fig_dir: Path, say: Any = None) -> tu
             align="p{4.2cm}lp{3cm}rp{2.4cm}p{2.4cm}p{2.4cm}rrl",
         )
     return blocks, numbers, extra, files
+
+
+def _provenance_json(prov: dict[str, Any]) -> str:
+    """provenance.json: the report's record, then one line per run and one per config (the C encoder writes a
+    line at once; an indented dump of a thousand configs takes most of a second)."""
+    report = json.dumps(prov["report"], sort_keys=False)
+    runs = ",\n".join(f"  {json.dumps(r)}" for r in prov["runs"])
+    configs = ",\n".join(f"  {json.dumps(h)}: {json.dumps(c)}" for h, c in prov["configs"].items())
+    return f'{{\n "report": {report},\n "runs": [\n{runs}\n ],\n "configs": {{\n{configs}\n }}\n}}\n'
 
 
 def _table2_blocks(t2: Table, comps: list) -> list[Block]:
@@ -434,6 +483,7 @@ def build_report(
             (build / name).write_text(text, encoding="utf-8")
         if MODEL_DOC.is_file():  # the "MODEL §n" the report cites, as this dualarm version simulates it
             shutil.copyfile(MODEL_DOC, build / MODEL_DOC.name)
+        writer.finish()  # the figures' PDF and SVG, written meanwhile
         for path in build.rglob("*"):
             if path.is_file():
                 os.chmod(path, 0o666 & ~_umask())
@@ -442,6 +492,7 @@ def build_report(
         if problems is not None:
             problems.extend(res.problems)
     except BaseException:
+        writer.abandon()
         shutil.rmtree(build, ignore_errors=True)
         raise
     return out / REPORT / "report.md"
