@@ -249,3 +249,18 @@ def _count_compositions(monkeypatch, argv, tmp_path) -> int:
 def test_each_job_is_composed_at_most_once(monkeypatch, tmp_path, argv, expected):
     # a ceiling: the counts are Hydra 1.3's, and a newer Hydra may compose less often on its side
     assert _count_compositions(monkeypatch, argv, tmp_path) <= expected
+
+
+@pytest.mark.parametrize(
+    "line",
+    ["sim.seed=0", "sim.seed=17", "sim.seed=-3", "controller.k=10", "a.b.c=12345678901234567890",
+     "sim.seed=007", "sim.seed=1_0", "+sim.seed=3", "sim.seed=5 ", "sim.seed=1.0", "seed=4"],
+)  # fmt: skip
+def test_an_integer_override_is_parsed_as_hydra_parses_it(line):
+    """``group.key=<int>`` is made without Hydra's grammar (a seed sweep has one string per seed): the same
+    Override as Hydra's parser gives, and every other string goes to that parser."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from dualarm.cli import loader
+
+    assert loader.parse(line) == OverridesParser.create().parse_overrides([line])[0]

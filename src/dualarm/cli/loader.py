@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import itertools
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import hydra
 from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.core.override_parser.types import Override
+from hydra.core.override_parser.types import Override, OverrideType, ValueType
 
 from dualarm.cli.errors import BadInput, describe
 from dualarm.locations import CONF_DIR
@@ -58,14 +59,26 @@ def _parser(with_loader: bool) -> OverridesParser:
     return OverridesParser.create(config_loader=config_loader() if with_loader else None)
 
 
+#: ``group.key=<integer>`` (``sim.seed=17``): the override of every job of a seed sweep, one string per seed.
+_INT_VALUE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)+)=(-?(?:0|[1-9][0-9]*))")
+
+
 def parse(override: str) -> Override:
     """One override string, parsed by Hydra's grammar (a ``glob`` over a group's options asks Hydra's loader).
+
+    ``group.key=<integer>`` is made here, as the grammar makes it: Hydra's parser takes milliseconds a
+    string, and a study of a thousand seeds has a thousand such strings.
 
     Raises
     ------
     BadInput
         Naming the override and what is wrong with it.
     """
+    plain = _INT_VALUE.fullmatch(override)
+    if plain is not None:
+        key, value = plain.groups()
+        return Override(type=OverrideType.CHANGE, key_or_group=key, value_type=ValueType.ELEMENT,
+                        _value=int(value), input_line=override)  # fmt: skip
     try:
         return _parser("glob(" in override).parse_overrides([override])[0]
     except Exception as exc:
