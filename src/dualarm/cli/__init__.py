@@ -31,10 +31,27 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 def study_main(argv: Sequence[str] | None = None) -> None:
-    """``dualarm-study NAME``: run every block of a named study through the engine, then report it."""
-    from dualarm.cli.study import main as study
+    """``dualarm-study NAME``: run every block of a named study through the engine, then report it.
 
-    interruptible("dualarm-study", lambda: study(argv))
+    As the console command (``argv`` None), a study that ran through the engine ends without the
+    interpreter's teardown, as ``dualarm -m`` does (:func:`dualarm.cli.dualarm.console_main`).
+    """
+    from dualarm.cli import study
+
+    if argv is not None:
+        interruptible("dualarm-study", lambda: study.main(argv))
+        return
+    try:
+        interruptible("dualarm-study", lambda: study.main(argv))
+        code: object = 0
+    except SystemExit as exc:
+        if not study.quick_exit:
+            raise
+        code = exc.code
+    if study.quick_exit:
+        from dualarm.cli.dualarm import exit_now
+
+        exit_now(code)
 
 
 def tune_main(argv: Sequence[str] | None = None) -> None:

@@ -652,6 +652,12 @@ def console_main() -> None:
         code = exc.code
     if not _quick_exit:
         return
+    exit_now(code)
+
+
+def exit_now(code: Any) -> None:
+    """End the process with ``code`` (a SystemExit's) without the interpreter's teardown: output and logging
+    flushed, then :func:`os._exit`. Only once every file is written and no worker or server is left."""
     import logging
 
     logging.shutdown()

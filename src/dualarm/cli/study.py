@@ -22,7 +22,7 @@ from dualarm.cli.dualarm import check_hydra_settings, prepare_kernel, recordings
 from dualarm.cli.errors import EXIT_INTERRUPTED, BadInput, describe, fail
 from dualarm.cli.outputs import check_writable
 from dualarm.engine.plan import Plan, check_cpu
-from dualarm.engine.processes import RESUMES
+from dualarm.engine.processes import RESUMES, drop_prestarted
 from dualarm.locations import EXPERIMENTS_DIR
 from dualarm.params import ConfigError
 from dualarm.store.files import atomic_file
@@ -62,8 +62,16 @@ def study_overrides(study: Study, extra: Sequence[str], out: str, force: bool) -
     return split_hydra([f"study={study.name}", f"out_root={out}", *(["force=true"] if force else []), *extra])
 
 
-def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seeds: int | None, pl: Planner):
+def plan_study(
+    study: Study, extra: Sequence[str], out: str, force: bool, n_seeds: int | None, pl: Planner,
+    workers: int | None = None, prestart: bool = False,
+):  # fmt: skip
     """The plan of every block of a study.
+
+    With ``prestart``, a study large enough for the engine's workers starts them as soon as its
+    jobs are counted, so that they load the kernel while this process composes and validates the
+    jobs, and they check the paths (this process then never loads numba); the plan is confirmed
+    (:meth:`Plan.confirm`) before the first run.
 
     Returns
     -------
@@ -72,6 +80,10 @@ def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seed
     blocks : dict
         ``block -> (the overrides of its sweep, the task overrides of each of its jobs)``.
     """
+    from dualarm.cli.dualarm import maybe_prestart
+    from dualarm.engine.processes import check_paths, prestarted
+    from dualarm.model import cache
+
     check_seeds(extra, n_seeds)
     hydra_ovs, common_task = study_overrides(study, extra, out, force)
     jobs, scenarios, expected, per_block = [], [], [], {}
@@ -83,9 +95,13 @@ def plan_study(study: Study, extra: Sequence[str], out: str, force: bool, n_seed
         scenarios += [block] * len(block_jobs)
         expected += [block in study.expect_failure] * len(block_jobs)
     block_ovs = [o for ovs in study.blocks.values() for o in ovs]
-    plan = recordings_rule(
-        pl.plan(jobs, hydra_ovs, scenarios=scenarios, expected=expected), [*block_ovs, *common_task], PROG
-    )
+    if prestart and not needs_hydra(hydra_ovs):
+        maybe_prestart(len(jobs), [*block_ovs, *common_task], hydra_ovs, workers)
+    # with no compiled kernel cached yet the workers would first compile for ~20 s: then checked here
+    defer = prestarted() and cache.index_current()
+    planned = pl.plan(jobs, hydra_ovs, scenarios=scenarios, expected=expected,
+                      reach=check_paths if defer else None, defer=defer)  # fmt: skip
+    plan = recordings_rule(planned, [*block_ovs, *common_task], PROG)
     app, _, _ = pl.resolve(jobs[0], hydra_ovs)
     check_writable(plan.study_dirs)
     plan.check(app.limits)
@@ -156,8 +172,11 @@ def main(argv: Sequence[str] | None = None) -> None:
             if args.n_seeds is not None:
                 fail("--n-seeds: a margins study sets its seeds in its file (margins.seeds, refine_seeds)", prog=PROG)
             raise SystemExit(_margins(study, args))
-        plan, hydra_ovs, per_block = plan_study(study, args.overrides, args.out, args.force, args.n_seeds, Planner())
+        plan, hydra_ovs, per_block = plan_study(
+            study, args.overrides, args.out, args.force, args.n_seeds, Planner(), args.jobs, prestart=not args.dry_run
+        )
     except (BadInput, ConfigError, StudyError) as exc:
+        drop_prestarted()  # workers started for a plan that was refused
         fail(str(exc), prog=PROG)
     study_dir = plan.study_dirs[0]
     est = plan.estimate()
@@ -171,14 +190,23 @@ def main(argv: Sequence[str] | None = None) -> None:
             tag = " (expected to fail)" if block in study.expect_failure else ""
             print(f"  {block}: {len(jobs)} runs{tag}: {block_command(ovs, hydra_ovs)}")
         return
-    prepare_kernel()
+    if plan.pending is None:  # a plan still being checked on the workers: they have the kernel, cached
+        prepare_kernel()
     if needs_hydra(hydra_ovs):
         code = _through_hydra(per_block, plan, hydra_ovs)
     else:
         code = run_plan(plan, hydra_ovs, PROG, args.jobs, report_next=args.no_report)
     if not args.no_report and code in (0, 3):
         build_report(study_dir)
+    global quick_exit
+    serving = any(j.rerun.mode == "serve" for j in plan.jobs)  # a Rerun server holds the process open
+    quick_exit = code != EXIT_INTERRUPTED and not needs_hydra(hydra_ovs) and not serving
     raise SystemExit(code)
+
+
+#: Set by :func:`main` after a study that ran through the engine and left nothing running in this process:
+#: the console command (:func:`dualarm.cli.study_main`) may then skip the interpreter's teardown.
+quick_exit = False
 
 
 def block_command(overrides: Sequence[str], hydra_ovs: Sequence[str]) -> str:
