@@ -163,7 +163,34 @@ def test_the_statistics_do_not_import_scipy_stats():
     import sys
 
     code = ("import sys, numpy as np; from dualarm import stats; stats.mean_ci([1.0, 2.0, 4.0]);"
-            "stats.wilcoxon_p(np.arange(1.0, 60.0)); stats.ttest_p([1.0, 2.0, 4.0], 0.0);"
+            "stats.wilcoxon_p(np.arange(1.0, 60.0)); stats.ttest_p([1.0, 2.0, 4.0], 0.0); stats.wilson(3, 10);"
+            "stats.binom_p(3, 10, 0.05);"
             "print('scipy.stats' in sys.modules)")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_wilson_is_scipys():
+    """The Wilson interval without scipy.stats: scipy.stats.binomtest's (1e-12: the same formulas), the ends
+    at 0 and 1 when none or all of the runs count."""
+    from dualarm.stats import wilson
+
+    for n in (1, 2, 7, 30, 101):
+        for k in range(n + 1):
+            lo, hi = wilson(k, n)
+            ci = sps.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+            assert (lo, hi) == (pytest.approx(ci.low, rel=1e-12, abs=1e-15), pytest.approx(ci.high, rel=1e-12))
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+
+
+def test_binom_p_is_scipys():
+    """The exact binomial test without scipy.stats: scipy.stats.binomtest's p-value, 1e-9 relative (a sum of
+    the same probabilities, computed from log-gamma; below 1e-250 both are 0 to any use, and differ)."""
+    from dualarm.stats import binom_p
+
+    for n in (1, 2, 5, 30, 101, 250):
+        for k in range(n + 1):
+            for p in (0.05, 0.3, 0.5):
+                want = sps.binomtest(k, n, p).pvalue
+                got = binom_p(k, n, p)
+                assert got == pytest.approx(want, rel=1e-9) if want > 1e-250 else got < 1e-250

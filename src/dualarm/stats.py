@@ -345,9 +345,37 @@ def holm(p: Sequence[float] | np.ndarray) -> np.ndarray:
     return out
 
 
-def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a proportion ``k / n`` (``scipy.stats.binomtest``)."""
-    from scipy import stats as sps
+def binom_p(k: int, n: int, p: float) -> float:
+    """Two-sided exact binomial test of ``k`` successes in ``n`` trials against the probability ``p``.
 
-    ci = sps.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
+    The p-value of ``scipy.stats.binomtest(k, n, p)``: the total probability of the outcomes no more
+    likely than ``k`` (within a relative 1e-7, scipy's tolerance for ties of the probabilities).
+    """
+    from scipy.special import gammaln
+
+    k, n = int(k), int(n)
+    if not 0 <= k <= n or n < 1 or not 0.0 < p < 1.0:
+        raise ValueError(f"need 0 <= k <= n, n >= 1 and 0 < p < 1, got k = {k}, n = {n}, p = {p}")
+    if k == n * p:
+        return 1.0
+    i = np.arange(n + 1)
+    pmf = np.exp(gammaln(n + 1) - gammaln(i + 1) - gammaln(n - i + 1) + i * np.log(p) + (n - i) * np.log1p(-p))
+    return float(min(1.0, pmf[pmf <= pmf[k] * (1 + 1e-7)].sum()))
+
+
+def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``k / n``, two-sided, without continuity correction: the formulas
+    of ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` (Newcombe 1998)."""
+    from scipy.special import ndtri
+
+    k, n = int(k), int(n)
+    if not 0 <= k <= n or n < 1:
+        raise ValueError(f"need 0 <= k <= n and n >= 1, got k = {k}, n = {n}")
+    p = k / n
+    z = ndtri(0.5 + 0.5 * confidence)
+    denom = 2 * (n + z**2)
+    center = (2 * n * p + z**2) / denom
+    delta = z / denom * np.sqrt(4 * n * p * (1 - p) + z**2)
+    lo = 0.0 if k == 0 else center - delta
+    hi = 1.0 if k == n else center + delta
+    return float(lo), float(hi)

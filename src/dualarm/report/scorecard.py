@@ -224,15 +224,13 @@ def claims(runs: pd.DataFrame, base: dict[str, str] | None = None) -> list[Claim
     if "population" in noisy.columns and "population" in base:
         noisy = noisy[noisy["population"] == base["population"]]
     if len(noisy):
-        from scipy.stats import binomtest
-
         k, n = int((noisy["status"] != "ok").sum()), len(noisy)
         low, high = stats.wilson(k, n)
         direction = -1 if low > ALPHA else (1 if high < ALPHA else 0)
         out.append(
             Claim("SMC is robust to the paper's noise (σ² = 0.005 rad²): it keeps the object", "circle, paper's noise",
                   n, f"object lost in {k}/{n} runs", f"P(lost) {low:.0%} … {high:.0%} (Wilson)",
-                  f"{k / n:.0%} lost", float(binomtest(k, n, ALPHA).pvalue), direction, min_n=1,
+                  f"{k / n:.0%} lost", stats.binom_p(k, n, ALPHA), direction, min_n=1,
                   estimate_value=float(k), estimate_unit=f"runs lost of {n}", ci_low=low, ci_high=high,
                   ci_unit="P(lost)", effect_value=k / n, effect_unit="share lost")
         )  # fmt: skip
