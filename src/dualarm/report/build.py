@@ -31,7 +31,6 @@ from typing import Any
 import pandas as pd
 
 from dualarm.locations import FIG_DIR, MODEL_DOC, REPORT
-from dualarm.report import writer
 from dualarm.report.comparison import headline as comparison_headline
 from dualarm.report.comparison import section as comparison_section
 from dualarm.report.figures import COLUMN, LABEL_PT, PAGE, SMALL_PT, all_figures
@@ -483,7 +482,6 @@ def build_report(
             (build / name).write_text(text, encoding="utf-8")
         if MODEL_DOC.is_file():  # the "MODEL §n" the report cites, as this dualarm version simulates it
             shutil.copyfile(MODEL_DOC, build / MODEL_DOC.name)
-        writer.finish()  # the figures' PDF and SVG, written meanwhile
         for path in build.rglob("*"):
             if path.is_file():
                 os.chmod(path, 0o666 & ~_umask())
@@ -492,7 +490,6 @@ def build_report(
         if problems is not None:
             problems.extend(res.problems)
     except BaseException:
-        writer.abandon()
         shutil.rmtree(build, ignore_errors=True)
         raise
     return out / REPORT / "report.md"

@@ -248,16 +248,10 @@ def _legend_columns(labels: Sequence[str], width: float) -> int:
 
 def _save(fig: MplFigure, path: Path) -> list[Path]:
     """Write ``path`` (PNG) and the PDF and SVG beside it; returns the three paths."""
-    from dualarm.report import writer
-
     path.parent.mkdir(parents=True, exist_ok=True)
     out = [path.with_suffix(f".{fmt}") for fmt in FORMATS]
-
-    def save(target: Path) -> None:
+    for target in out:
         fig.savefig(target, dpi=PNG_DPI, metadata=None if target.suffix == ".png" else {"Creator": "dualarm"})
-
-    save(out[0])  # the PNG, which the page embeds, here; the PDF and SVG in a child meanwhile
-    writer.write(save, out[1:])
     if _captured is not None:
         _captured.append(fig)
     return out
