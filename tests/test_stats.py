@@ -121,3 +121,76 @@ def test_paired_refuses_double_counted_runs():
 def test_unknown_metric_is_named():
     with pytest.raises(KeyError, match="ise99"):
         stats.summarize(_runs(np.ones(2), np.ones(2)), metrics=["ise99"])
+
+
+@pytest.mark.parametrize("n", [6, 10, 13, 14, 30, 50, 51, 250])
+@pytest.mark.parametrize("kind", ["continuous", "ties", "zeros", "integers"])
+def test_signed_rank_p_is_scipys(n, kind):
+    """The signed-rank test computed without scipy.stats equals scipy.stats.wilcoxon on either side of its
+    switches (exact up to 50 differences without ties or zeros, the normal approximation otherwise, the
+    permutation test handed to scipy at 13 or fewer with ties). 1e-12: the same formulas, summed in
+    another order."""
+    from dualarm.stats import wilcoxon_p
+
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        d = rng.normal(0.3, 1.0, n)
+        if kind == "ties":
+            d = np.round(d, 1)
+        elif kind == "zeros":
+            d[:2] = 0.0
+        elif kind == "integers":
+            d = rng.integers(-3, 5, n).astype(float)
+        if np.all(d == 0):
+            continue
+        assert wilcoxon_p(d) == pytest.approx(sps.wilcoxon(d).pvalue, rel=1e-12)
+
+
+def test_ttest_p_is_scipys():
+    """One-sample t-test p-values as scipy.stats.ttest_1samp gives them (1e-12: the same formula)."""
+    from dualarm.stats import ttest_p
+
+    rng = np.random.default_rng(3)
+    for n in (6, 30, 250):
+        x = rng.normal(1.0, 2.0, n)
+        for bound in (0.0, 1.0, 1.5):
+            assert ttest_p(x, bound) == pytest.approx(sps.ttest_1samp(x, bound).pvalue, rel=1e-12)
+
+
+def test_the_statistics_do_not_import_scipy_stats():
+    """A report's intervals and tests load scipy.special (a tenth of a second), not scipy.stats (most of one)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from dualarm import stats; stats.mean_ci([1.0, 2.0, 4.0]);"
+            "stats.wilcoxon_p(np.arange(1.0, 60.0)); stats.ttest_p([1.0, 2.0, 4.0], 0.0); stats.wilson(3, 10);"
+            "stats.binom_p(3, 10, 0.05);"
+            "print('scipy.stats' in sys.modules)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+
+
+def test_wilson_is_scipys():
+    """The Wilson interval without scipy.stats: scipy.stats.binomtest's (1e-12: the same formulas), the ends
+    at 0 and 1 when none or all of the runs count."""
+    from dualarm.stats import wilson
+
+    for n in (1, 2, 7, 30, 101):
+        for k in range(n + 1):
+            lo, hi = wilson(k, n)
+            ci = sps.binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+            assert (lo, hi) == (pytest.approx(ci.low, rel=1e-12, abs=1e-15), pytest.approx(ci.high, rel=1e-12))
+    assert wilson(0, 10)[0] == 0.0 and wilson(10, 10)[1] == 1.0
+
+
+def test_binom_p_is_scipys():
+    """The exact binomial test without scipy.stats: scipy.stats.binomtest's p-value, 1e-9 relative (a sum of
+    the same probabilities, computed from log-gamma; below 1e-250 both are 0 to any use, and differ)."""
+    from dualarm.stats import binom_p
+
+    for n in (1, 2, 5, 30, 101, 250):
+        for k in range(n + 1):
+            for p in (0.05, 0.3, 0.5):
+                want = sps.binomtest(k, n, p).pvalue
+                got = binom_p(k, n, p)
+                assert got == pytest.approx(want, rel=1e-9) if want > 1e-250 else got < 1e-250

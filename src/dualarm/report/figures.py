@@ -774,9 +774,9 @@ def sweep_params(res: Results) -> list[str]:
         # rows that have the key count.
         have = runs[runs[col].notna()]
         values = have[col]
-        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
+        if values.nunique() < 3:  # first: the cheaper test, and most columns fail it
             continue
-        if values.nunique() < 3:
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in values):
             continue
         keys = series_columns(res, col, swept)
         counts = have.groupby(keys)[col].nunique() if keys else pd.Series([values.nunique()])

@@ -111,12 +111,10 @@ class Claim:
 
 
 def _ttest(x: np.ndarray, bound: float) -> float:
-    from scipy.stats import ttest_1samp
-
     x = x[np.isfinite(x)]
     if x.size < MIN_PAIRS:
         return math.nan
-    return float(ttest_1samp(x, bound).pvalue)
+    return stats.ttest_p(x, bound)
 
 
 #: The runs the scorecard judges (beside the path, the disturbance and the controller): the
@@ -134,11 +132,11 @@ BASE = {
 
 
 def _cell(runs: pd.DataFrame, controller: str, path: str, disturbance: str, base: dict[str, str]) -> pd.DataFrame:
-    sel = runs[(runs["controller"] == controller) & (runs["path"] == path) & (runs["disturbance"] == disturbance)]
+    mask = (runs["controller"] == controller) & (runs["path"] == path) & (runs["disturbance"] == disturbance)
     for column, value in base.items():
-        if column in sel.columns:
-            sel = sel[sel[column] == value]
-    return sel.drop_duplicates("seed").set_index("seed")
+        if column in runs.columns:
+            mask &= runs[column] == value
+    return runs[mask].drop_duplicates("seed").set_index("seed")
 
 
 def _ok(df: pd.DataFrame) -> pd.DataFrame:
@@ -242,15 +240,13 @@ def claims(runs: pd.DataFrame, base: dict[str, str] | None = None) -> list[Claim
     if "population" in noisy.columns and "population" in base:
         noisy = noisy[noisy["population"] == base["population"]]
     if len(noisy):
-        from scipy.stats import binomtest
-
         k, n = int((noisy["status"] != "ok").sum()), len(noisy)
         low, high = stats.wilson(k, n)
         direction = -1 if low > ALPHA else (1 if high < ALPHA else 0)
         out.append(
             Claim("SMC is robust to the paper's noise (σ² = 0.005 rad²): it keeps the object", "circle, paper's noise",
                   n, f"object lost in {k}/{n} runs", f"P(lost) {low:.0%} … {high:.0%} (Wilson)",
-                  f"{k / n:.0%} lost", float(binomtest(k, n, ALPHA).pvalue), direction, min_n=1,
+                  f"{k / n:.0%} lost", stats.binom_p(k, n, ALPHA), direction, min_n=1,
                   estimate_value=float(k), estimate_unit=f"runs lost of {n}", ci_low=low, ci_high=high,
                   ci_unit="P(lost)", effect_value=k / n, effect_unit="share lost")
         )  # fmt: skip
