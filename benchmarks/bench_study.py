@@ -8,7 +8,7 @@ interleaved repeat by repeat, so that the load of a shared machine falls on both
 
 1. **Report, 1,000 runs**: ``dualarm-report`` on ``dualarm-study monte_carlo --n-seeds 250``
    (metrics only). Target: <= 1 s.
-2. **Report, the paper study**: ``dualarm-report`` on ``dualarm-study paper_table2`` (210 runs, 34
+2. **Report, the paper study**: ``dualarm-report`` on ``dualarm-study paper_table2`` (210 runs, 30
    of them with time series: the paper's figures). Target: <= 1.5 s.
 3. **The study command's start and end**: ``dualarm-study monte_carlo --n-seeds 250 --no-report``.
    Start: from the command to the first run's kernel (the earliest ``finished - wall_time`` of the
