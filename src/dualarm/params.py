@@ -67,7 +67,12 @@ def _group_dict(group: Any) -> dict[str, Any]:
 
 
 def _vec3(obj: Any, name: str, key: str, allow_inf: bool = False) -> None:
-    """Coerce a list-like field to a tuple of three floats (in place, frozen-safe).
+    """Coerce a list-like field to a tuple of three floats (in place, frozen-safe): :func:`_vec` with n = 3."""
+    _vec(obj, name, key, 3, allow_inf)
+
+
+def _vec(obj: Any, name: str, key: str, n: int, allow_inf: bool = False) -> None:
+    """Coerce a list-like field to a tuple of ``n`` floats (in place, frozen-safe).
 
     ``allow_inf``: +inf is a value (a limit that is off); NaN and -inf never are.
     """
@@ -76,13 +81,13 @@ def _vec3(obj: Any, name: str, key: str, allow_inf: bool = False) -> None:
         vec = tuple(float(v) for v in value)
     except TypeError as exc:
         hint = (
-            f": one value per joint, e.g. {name}=({value!r}, {value!r}, {value!r})"
+            f": one value per joint, e.g. {name}=({', '.join([repr(value)] * n)})"
             if isinstance(value, (int, float))
             else ""
         )
-        raise ConfigError(f"{key}.{name}", f"expected a list of 3 numbers, got {value!r}{hint}") from exc
-    if len(vec) != 3:
-        raise ConfigError(f"{key}.{name}", f"expected 3 values, got {len(vec)}")
+        raise ConfigError(f"{key}.{name}", f"expected a list of {n} numbers, got {value!r}{hint}") from exc
+    if len(vec) != n:
+        raise ConfigError(f"{key}.{name}", f"expected {n} values, got {len(vec)}")
     if not all(math.isfinite(v) or (allow_inf and v == math.inf) for v in vec):
         need = "finite or inf (off)" if allow_inf else "finite"
         raise ConfigError(f"{key}.{name}", f"values must be {need}, got {vec}")

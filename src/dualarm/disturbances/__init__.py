@@ -22,6 +22,7 @@ Other packages add kinds through the entry-point group ``dualarm.disturbances``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -73,6 +74,14 @@ class Channels:
     def period(self, time: float) -> int:
         """The control period that starts at ``time`` [s] (by index, so that 2.3 s is period 2300 exactly)."""
         return round(time / self.dt)
+
+    def during(self, start: float, duration: float = math.inf) -> np.ndarray:
+        """The periods from the one that starts at ``start`` [s] for ``duration`` [s] (inf: to the end), (n,) bool."""
+        k = self.periods
+        on = k >= self.period(start)
+        if math.isfinite(duration):
+            on &= k < self.period(start + duration)
+        return on
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 
 from dualarm.disturbances import Channels, DisturbanceConfig, register
-from dualarm.params import ConfigError, Vec3, _positive, _vec3
+from dualarm.params import Vec3, _positive, _vec, _vec3
 
 Vec6 = tuple[float, float, float, float, float, float]
 
@@ -46,7 +46,7 @@ class PayloadStep(DisturbanceConfig):
 
     def apply(self, ch: Channels) -> None:
         if self.payload_step_weight > 0:
-            ch.mass[ch.periods >= ch.period(self.payload_step_time)] += self.payload_step_weight / ch.gravity
+            ch.mass[ch.during(self.payload_step_time)] += self.payload_step_weight / ch.gravity
 
 
 @register
@@ -73,9 +73,7 @@ class ForcePulse(DisturbanceConfig):
 
     def apply(self, ch: Channels) -> None:
         if any(self.pulse_force):
-            k = ch.periods
-            on = (k >= ch.period(self.pulse_start)) & (k < ch.period(self.pulse_start + self.pulse_duration))
-            ch.force[on] = self.pulse_force
+            ch.force[ch.during(self.pulse_start, self.pulse_duration)] = self.pulse_force
 
 
 @register
@@ -98,15 +96,7 @@ class JointTorque(DisturbanceConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        try:
-            torque = tuple(float(v) for v in self.joint_torque)
-        except TypeError as exc:
-            raise ConfigError(
-                "disturbance.joint_torque", f"expected a list of 6 numbers, got {self.joint_torque!r}"
-            ) from exc
-        if len(torque) != 6 or not all(math.isfinite(v) for v in torque):
-            raise ConfigError("disturbance.joint_torque", f"expected 6 finite values [N m], got {self.joint_torque!r}")
-        object.__setattr__(self, "joint_torque", torque)
+        _vec(self, "joint_torque", "disturbance", 6)
         _positive(self, "disturbance", "joint_torque_start", allow_zero=True)
         _positive(self, "disturbance", "joint_torque_duration", allow_inf=True)
 
@@ -116,8 +106,4 @@ class JointTorque(DisturbanceConfig):
 
     def apply(self, ch: Channels) -> None:
         if any(self.joint_torque):
-            k = ch.periods
-            on = k >= ch.period(self.joint_torque_start)
-            if math.isfinite(self.joint_torque_duration):
-                on &= k < ch.period(self.joint_torque_start + self.joint_torque_duration)
-            ch.torque[on] += self.joint_torque
+            ch.torque[ch.during(self.joint_torque_start, self.joint_torque_duration)] += self.joint_torque
